@@ -1,0 +1,1 @@
+"""The virtual plant: a house cooled by a variable-speed split air conditioner."""

@@ -1,0 +1,364 @@
+r"""
+The variable-speed split air conditioner in cooling mode: parameters and the steady cycle.
+
+The quasi-steady vapour-compression cycle is solved from physics: for a compressor speed,
+room air state and outdoor temperature, the evaporating and condensing temperatures are those
+at which the compressor's refrigerant flow times the enthalpy differences equals what the
+coils transfer to and from the air (:mod:`hvaclab.plant.heat_exchanger`). Refrigerant
+properties come from CoolProp (:mod:`hvaclab.plant.refrigerant`), the compressor from
+:mod:`hvaclab.plant.compressor`. The solver is a damped Newton iteration vectorised over any
+number of operating points, so a whole performance map (44 000 points) solves in a fraction of
+a second.
+
+The time-stepping plant never calls this solver: it interpolates a
+:class:`~hvaclab.plant.performance_map.PerformanceMap` built from it once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from hvaclab.errors import ConfigError, SolverError
+from hvaclab.plant import compressor, heat_exchanger
+from hvaclab.plant.refrigerant import REFRIGERANTS, cycle_properties
+from hvaclab.psychro import P_STANDARD, density_dry_air
+
+#: Speed command below which the unit is off: half the minimum, so that a command is rounded
+#: to the nearer of "off" and "minimum speed". [-]
+_OFF_FRACTION_OF_MIN = 0.5
+
+
+@dataclass(frozen=True)
+class HeatPumpParams:
+    """
+    Parameters of a variable-speed split air conditioner (cooling mode).
+
+    The defaults describe an 8 kW-class R410A inverter unit with a rotary compressor: at full
+    speed, 35 °C outdoors and 27 °C / 50 % indoors it delivers about 8 kW of cooling for about
+    2.3 kW of electrical input. Every field is validated on construction (:class:`ConfigError`).
+    """
+
+    refrigerant: str = "R410A"
+    """Refrigerant, ``"R410A"`` or ``"R32"``."""
+    displacement: float = 13.0e-6
+    """Swept volume per revolution. [m3]"""
+    speed_min: float = 30.0
+    """Minimum compressor speed (command 0.23). [rps]"""
+    speed_max: float = 120.0
+    """Maximum compressor speed (command 1). [rps]"""
+    superheat: float = 5.0
+    """Suction superheat held by the expansion valve. [K]"""
+    subcooling: float = 5.0
+    """Condenser-outlet subcooling. [K]"""
+    eta_vol_at_min: float = 0.92
+    """Volumetric efficiency at minimum speed and the design pressure ratio. [-]"""
+    eta_vol_at_max: float = 0.82
+    """Volumetric efficiency at maximum speed and the design pressure ratio. [-]"""
+    clearance: float = 0.04
+    """Clearance-volume ratio (re-expansion loss as the pressure ratio rises). [-]"""
+    eta_is_at_min: float = 0.86
+    """Isentropic efficiency at minimum speed and the design pressure ratio. [-]"""
+    eta_is_at_max: float = 0.72
+    """Isentropic efficiency at maximum speed and the design pressure ratio. [-]"""
+    pressure_ratio_design: float = 2.6
+    """Built-in pressure ratio at which the isentropic efficiency peaks. [-]"""
+    ratio_penalty: float = 0.15
+    """Fall of isentropic efficiency per (ln of the ratio's departure from design)^2. [-]"""
+    eta_motor: float = 0.92
+    """Efficiency of the motor and inverter together. [-]"""
+    ua_evap: float = 620.0
+    """Indoor-coil conductance at nominal indoor air flow. [W/K]"""
+    ua_cond: float = 1600.0
+    """Outdoor-coil conductance at nominal outdoor air flow. [W/K]"""
+    airflow_in: float = 0.42
+    """Nominal (maximum-speed) indoor air flow. [m3/s]"""
+    airflow_out: float = 0.95
+    """Nominal (maximum-speed) outdoor air flow. [m3/s]"""
+    airflow_min_fraction: float = 0.55
+    """Air flow of both fans at minimum compressor speed, as a fraction of nominal. [-]"""
+    power_fan_in: float = 55.0
+    """Indoor fan electrical power at nominal air flow. [W]"""
+    power_fan_out: float = 95.0
+    """Outdoor fan electrical power at nominal air flow. [W]"""
+    command_min: float = 0.23
+    """Smallest running command (minimum speed over maximum speed, 30/120 rounded). [-]"""
+    speed_ramp: float = 1.5
+    """Largest rate of change of the compressor speed while running. [rps/s]"""
+    tau_evap: float = 60.0
+    """Time constant of the indoor coil's delivered capacity (coil mass, charge). [s]"""
+    tau_cond: float = 90.0
+    """Time constant of the outdoor coil's heat rejection. [s]"""
+    min_off_time: float = 180.0
+    """Anti-short-cycle delay: a stopped compressor restarts no sooner than this. [s]"""
+
+    def __post_init__(self):
+        if self.refrigerant not in REFRIGERANTS:
+            raise ConfigError(
+                f"heat_pump.refrigerant {self.refrigerant!r} is unknown; "
+                f"expected one of {sorted(REFRIGERANTS)}"
+            )
+        ranges = {
+            "displacement": (1e-6, 1e-4),
+            "speed_min": (1.0, 200.0),
+            "speed_max": (1.0, 300.0),
+            "superheat": (0.0, 20.0),
+            "subcooling": (0.0, 20.0),
+            "eta_vol_at_min": (0.3, 1.0),
+            "eta_vol_at_max": (0.3, 1.0),
+            "clearance": (0.0, 0.2),
+            "eta_is_at_min": (0.2, 1.0),
+            "eta_is_at_max": (0.2, 1.0),
+            "pressure_ratio_design": (1.2, 10.0),
+            "ratio_penalty": (0.0, 1.0),
+            "eta_motor": (0.3, 1.0),
+            "ua_evap": (10.0, 1e5),
+            "ua_cond": (10.0, 1e5),
+            "airflow_in": (0.01, 20.0),
+            "airflow_out": (0.01, 50.0),
+            "airflow_min_fraction": (0.1, 1.0),
+            "power_fan_in": (0.0, 5e3),
+            "power_fan_out": (0.0, 1e4),
+            "command_min": (0.01, 1.0),
+            "speed_ramp": (0.01, 1e3),
+            "tau_evap": (1.0, 3600.0),
+            "tau_cond": (1.0, 3600.0),
+            "min_off_time": (0.0, 3600.0),
+        }
+        for name, (lo, hi) in ranges.items():
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not np.isfinite(value):
+                raise ConfigError(f"heat_pump.{name} must be a finite number, got {value!r}")
+            if not lo <= value <= hi:
+                raise ConfigError(f"heat_pump.{name} = {value} is outside {lo}..{hi}")
+        if self.speed_min >= self.speed_max:
+            raise ConfigError(
+                f"heat_pump.speed_min ({self.speed_min}) must be below "
+                f"speed_max ({self.speed_max})"
+            )
+
+    def replace(self, **changes) -> HeatPumpParams:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+def command_to_speed(command, params: HeatPumpParams):
+    """
+    Compressor speed the unit runs at for a command.
+
+    Parameters
+    ----------
+    command : float or array
+        Normalised speed command in [0, 1]; 1 is ``speed_max``. [-]
+    params : HeatPumpParams
+        Uses ``command_min`` and ``speed_max``.
+
+    Returns
+    -------
+    float or array
+        Target speed; 0 means off. [rps]
+
+    Notes
+    -----
+    The feasible set is {0} U [command_min, 1]. A command in (0, command_min) is rounded to
+    the nearer feasible state: below half of ``command_min`` the unit stays off, above it runs
+    at minimum speed. A controller that wants less than minimum capacity must cycle.
+    """
+    u = np.asarray(command, dtype=float)
+    running = u >= _OFF_FRACTION_OF_MIN * params.command_min
+    speed = np.where(running, np.maximum(u, params.command_min) * params.speed_max, 0.0)
+    return speed if speed.ndim else float(speed)
+
+
+def airflow_fraction(speed, params: HeatPumpParams):
+    """
+    Fan air flow as a fraction of nominal at a compressor speed (linear from the minimum).
+
+    Parameters
+    ----------
+    speed : float or array
+        Compressor speed (at least ``speed_min``). [rps]
+    params : HeatPumpParams
+        Uses ``airflow_min_fraction``, ``speed_min``, ``speed_max``.
+
+    Returns
+    -------
+    float or array
+        Air-flow fraction of both fans. [-]
+    """
+    x = np.clip(compressor.speed_fraction(speed, params.speed_min, params.speed_max), 0.0, 1.0)
+    return params.airflow_min_fraction + (1.0 - params.airflow_min_fraction) * x
+
+
+def fan_power(speed, params: HeatPumpParams):
+    """
+    Electrical power of the indoor and outdoor fans (zero when the compressor is off).
+
+    Parameters
+    ----------
+    speed : float or array
+        Compressor speed; 0 means off. [rps]
+    params : HeatPumpParams
+        Fan nominal powers and the air-flow schedule.
+
+    Returns
+    -------
+    float or array
+        Fan power, cubic in air flow (fan affinity law). [W]
+    """
+    speed = np.asarray(speed, dtype=float)
+    fraction = airflow_fraction(np.maximum(speed, params.speed_min), params)
+    power = (params.power_fan_in + params.power_fan_out) * fraction**3
+    result = np.where(speed > 0.0, power, 0.0)
+    return result if result.ndim else float(result)
+
+
+#: Humidity ratio assumed for the outdoor air crossing the condenser (its effect on the dry
+#: coil is below 0.2 %). [kg/kg]
+_HUM_RATIO_CONDENSER = 0.010
+
+
+def solve_cycle(
+    params: HeatPumpParams,
+    speed,
+    temp_in,
+    hum_in,
+    temp_out,
+    pressure: float = P_STANDARD,
+    *,
+    tol: float = 1e-8,
+    max_iter: int = 60,
+) -> dict[str, np.ndarray]:
+    r"""
+    Steady state of the refrigerant cycle at one or many operating points.
+
+    Parameters
+    ----------
+    params : HeatPumpParams
+        The unit.
+    speed : float or array
+        Compressor speed, within [speed_min, speed_max]. [rps]
+    temp_in : float or array
+        Room air temperature entering the indoor coil. [°C]
+    hum_in : float or array
+        Humidity ratio of the room air. [kg/kg]
+    temp_out : float or array
+        Outdoor air temperature entering the outdoor coil. [°C]
+    pressure : float, default 101325
+        Barometric pressure at the site. [Pa]
+    tol : float
+        Convergence tolerance on both saturation temperatures. [K]
+    max_iter : int
+        Iteration limit.
+
+    Returns
+    -------
+    dict of arrays
+        ``temp_evap``, ``temp_cond`` [°C]; ``mass_flow`` [kg/s]; ``power_comp``,
+        ``power_sens``, ``power_lat``, ``power_cool`` (= sens + lat), ``power_cond``
+        (= cool + comp) [W]; ``cond_rate`` [kg/s]; ``pressure_ratio`` [-]. Arrays broadcast
+        from the inputs.
+
+    Raises
+    ------
+    SolverError
+        If some point does not converge (for example a condensing temperature that would
+        exceed the refrigerant's table range, i.e. the high-pressure limit).
+
+    Notes
+    -----
+    Unknowns :math:`T_e, T_c`; equations
+    :math:`\dot m (h_1 - h_4) = \dot Q_{e,air}(T_e)` and
+    :math:`\dot m (h_1 - h_4) + P_{comp} = \dot Q_{c,air}(T_c)` with
+    :math:`\dot m = \eta_v \rho_1 V_d N` and
+    :math:`P_{comp} = \dot m (h_{2s} - h_1) / (\eta_{is} \eta_{motor})`. The Jacobian is taken
+    by central differences; steps are limited to 4 K.
+    """
+    props = cycle_properties(params.refrigerant, params.superheat, params.subcooling)
+    speed, temp_in, hum_in, temp_out = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (speed, temp_in, hum_in, temp_out))
+    )
+    shape = speed.shape
+    speed, temp_in, hum_in, temp_out = (v.ravel() for v in (speed, temp_in, hum_in, temp_out))
+
+    flow_fraction = airflow_fraction(speed, params)
+    air_in = params.airflow_in * flow_fraction * density_dry_air(temp_in, hum_in, pressure)
+    air_out = (
+        params.airflow_out
+        * flow_fraction
+        * density_dry_air(temp_out, _HUM_RATIO_CONDENSER, pressure)
+    )
+    ua_in = params.ua_evap * flow_fraction**heat_exchanger.UA_FLOW_EXPONENT
+    ua_out = params.ua_cond * flow_fraction**heat_exchanger.UA_FLOW_EXPONENT
+    temp_cond_max = props.temp_cond_max
+
+    def refrigerant_side(te, tc):
+        ratio = props.pressure_sat(tc) / props.pressure_sat(te)
+        h_suc = props.enthalpy_suction(te)
+        flow = compressor.mass_flow(speed, props.density_suction(te), ratio, params)
+        work = props.enthalpy_discharge_isentropic(te, tc) - h_suc
+        power = compressor.electric_power(flow, work, speed, ratio, params)
+        q_evap = flow * (h_suc - props.enthalpy_liquid(tc))
+        return q_evap, power, flow, ratio
+
+    def residuals(te, tc):
+        q_evap, power, _, _ = refrigerant_side(te, tc)
+        sens, lat, _ = heat_exchanger.evaporator_heat(te, temp_in, hum_in, ua_in, air_in, pressure)
+        rej = heat_exchanger.condenser_heat(tc, temp_out, ua_out, air_out)
+        scale = 1e-3  # work in kW so the Jacobian is well scaled
+        return (q_evap - sens - lat) * scale, (q_evap + power - rej) * scale
+
+    te = temp_in - 15.0
+    tc = np.minimum(temp_out + 12.0, temp_cond_max - 1.0)
+    h = 1e-4
+    converged = np.zeros(te.shape, dtype=bool)
+    for _ in range(max_iter):
+        r1, r2 = residuals(te, tc)
+        a1, a2 = residuals(te + h, tc)
+        b1, b2 = residuals(te - h, tc)
+        c1, c2 = residuals(te, tc + h)
+        d1, d2 = residuals(te, tc - h)
+        j11, j21 = (a1 - b1) / (2 * h), (a2 - b2) / (2 * h)
+        j12, j22 = (c1 - d1) / (2 * h), (c2 - d2) / (2 * h)
+        det = j11 * j22 - j12 * j21
+        dte = -(j22 * r1 - j12 * r2) / det
+        dtc = -(-j21 * r1 + j11 * r2) / det
+        dte = np.clip(np.nan_to_num(dte), -4.0, 4.0)
+        dtc = np.clip(np.nan_to_num(dtc), -4.0, 4.0)
+        te = np.clip(te + dte, temp_in - 45.0, temp_in - 0.05)
+        tc = np.clip(tc + dtc, temp_out + 0.05, temp_cond_max)
+        converged = (np.abs(dte) < tol) & (np.abs(dtc) < tol)
+        if converged.all():
+            break
+    r1, r2 = residuals(te, tc)
+    ok = converged & (np.abs(r1) < 1e-6) & (np.abs(r2) < 1e-6) & (tc < temp_cond_max)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise SolverError(
+            f"refrigerant cycle has no steady state at speed {speed[i]:.1f} rps, "
+            f"indoor {temp_in[i]:.1f} °C / {1000 * hum_in[i]:.1f} g/kg, outdoor "
+            f"{temp_out[i]:.1f} °C (iteration ended at evaporating {te[i]:.1f} °C, condensing "
+            f"{tc[i]:.1f} °C; "
+            f"table limit {temp_cond_max:.1f} °C)"
+        )
+
+    q_evap, power, flow, ratio = refrigerant_side(te, tc)
+    sens, lat, cond = heat_exchanger.evaporator_heat(te, temp_in, hum_in, ua_in, air_in, pressure)
+    # Report the refrigerant-side duty split in the air side's proportions so that
+    # power_cool = sens + lat and power_cond = power_cool + power_comp hold exactly.
+    share = sens / (sens + lat)
+    out = {
+        "temp_evap": te,
+        "temp_cond": tc,
+        "mass_flow": flow,
+        "pressure_ratio": ratio,
+        "power_comp": power,
+        "power_sens": q_evap * share,
+        "power_lat": q_evap * (1.0 - share),
+        "power_cool": q_evap,
+        "power_cond": q_evap + power,
+        "cond_rate": cond * (q_evap / (sens + lat)),
+    }
+    return {name: value.reshape(shape) for name, value in out.items()}

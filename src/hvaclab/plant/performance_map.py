@@ -1,0 +1,260 @@
+r"""
+Performance map of the heat pump: the steady cycle solved once on a grid, then interpolated.
+
+The time-stepping plant needs the cycle's steady state at every step (17 280 steps per 48 h at
+10 s). Solving the cycle there would cost milliseconds a step; instead the cycle is solved by
+:func:`~hvaclab.plant.heat_pump.solve_cycle` on a regular grid of (compressor speed, room air
+temperature, outdoor temperature, room humidity ratio), about 44 000 points in about 1 s, and
+stored on disk (:func:`~hvaclab.plant.refrigerant.cache_dir`) keyed by a hash of the unit's
+parameters. Stepping then costs one quadrilinear interpolation (about 6 us in pure Python).
+
+Grid nodes above saturation (humidity ratios that cannot occur at that air temperature) carry
+the values at saturation. Queries outside the grid are clamped to its edge; the plant reports
+how many steps left the grid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from importlib import metadata
+
+import numpy as np
+
+from hvaclab.plant.heat_pump import HeatPumpParams, solve_cycle
+from hvaclab.plant.refrigerant import cache_dir
+from hvaclab.psychro import P_STANDARD, hum_ratio_sat
+
+#: Map axes: (first value, step, number of points).
+AXES = {
+    "speed": None,  # from the unit's speed range, 10 intervals
+    "temp_in": (10.0, 2.0, 16),  # 10..40 °C
+    "temp_out": (-5.0, 2.5, 23),  # -5..50 °C
+    "hum_in": (0.002, 0.001, 23),  # 2..24 g/kg
+}
+#: Quantities stored at every node, in this order.
+QUANTITIES = (
+    "power_sens",
+    "power_lat",
+    "cond_rate",
+    "power_comp",
+    "temp_evap",
+    "temp_cond",
+    "mass_flow",
+)
+#: How many of QUANTITIES the time loop interpolates (the rest are derived after the loop).
+N_LOOP_QUANTITIES = 4
+_SPEED_POINTS = 10
+_SCHEMA = 1
+
+
+@dataclass(frozen=True)
+class PerformanceMap:
+    """
+    Steady cycle of one unit on a regular 4-D grid, with fast interpolation.
+
+    Build it with :func:`performance_map`; do not construct it by hand.
+    """
+
+    params: HeatPumpParams
+    """The unit the map belongs to."""
+    pressure: float
+    """Barometric pressure the map was solved at. [Pa]"""
+    lower: tuple[float, float, float, float]
+    """First node of each axis (speed [rps], temp_in [°C], temp_out [°C], hum_in [kg/kg])."""
+    step: tuple[float, float, float, float]
+    """Node spacing of each axis, in the same units."""
+    shape: tuple[int, int, int, int]
+    """Number of nodes of each axis."""
+    values: np.ndarray
+    """Node values, shape ``shape + (len(QUANTITIES),)``."""
+    _flat: list = dataclasses.field(repr=False, compare=False)
+
+    def axis(self, i: int) -> np.ndarray:
+        """Node coordinates of axis ``i``."""
+        return self.lower[i] + self.step[i] * np.arange(self.shape[i])
+
+    def interpolate(self, speed, temp_in, temp_out, hum_in) -> dict[str, np.ndarray]:
+        """
+        Interpolate every stored quantity at many points (vectorised, clamped to the grid).
+
+        Parameters
+        ----------
+        speed : array
+            Compressor speed. [rps]
+        temp_in : array
+            Room air temperature. [°C]
+        temp_out : array
+            Outdoor temperature. [°C]
+        hum_in : array
+            Room humidity ratio. [kg/kg]
+
+        Returns
+        -------
+        dict of arrays
+            One entry per name in :data:`QUANTITIES`.
+        """
+        coords = np.broadcast_arrays(
+            *(np.asarray(v, dtype=float) for v in (speed, temp_in, temp_out, hum_in))
+        )
+        index, frac = [], []
+        for i, x in enumerate(coords):
+            f = np.clip((x - self.lower[i]) / self.step[i], 0.0, self.shape[i] - 1.0)
+            k = np.minimum(f.astype(int), self.shape[i] - 2)
+            index.append(k)
+            frac.append(f - k)
+        result = np.zeros((*coords[0].shape, len(QUANTITIES)))
+        for corner in range(16):
+            weight = np.ones(coords[0].shape)
+            idx = []
+            for i in range(4):
+                bit = (corner >> (3 - i)) & 1
+                weight = weight * (frac[i] if bit else 1.0 - frac[i])
+                idx.append(index[i] + bit)
+            result += weight[..., None] * self.values[tuple(idx)]
+        return {name: result[..., j] for j, name in enumerate(QUANTITIES)}
+
+    def loop_interpolator(self):
+        """
+        A scalar interpolator for time loops: ``f(speed, temp_in, temp_out, hum_in)`` returns
+        ``(power_sens, power_lat, cond_rate, power_comp)`` as floats (clamped to the grid).
+
+        Pure Python on a flat list of tuples: about 6 us a call, against about 60 us for a
+        numpy or scipy call on a single point.
+        """
+        lo0, lo1, lo2, lo3 = self.lower
+        st0, st1, st2, st3 = self.step
+        n0, n1, n2, n3 = self.shape
+        s0, s1, s2 = n1 * n2 * n3, n2 * n3, n3
+        m0, m1, m2, m3 = n0 - 1.0, n1 - 1.0, n2 - 1.0, n3 - 1.0
+        flat = self._flat
+
+        def interp(speed, temp_in, temp_out, hum_in):
+            f0 = min(max((speed - lo0) / st0, 0.0), m0)
+            f1 = min(max((temp_in - lo1) / st1, 0.0), m1)
+            f2 = min(max((temp_out - lo2) / st2, 0.0), m2)
+            f3 = min(max((hum_in - lo3) / st3, 0.0), m3)
+            i0 = min(int(f0), n0 - 2)
+            i1 = min(int(f1), n1 - 2)
+            i2 = min(int(f2), n2 - 2)
+            i3 = min(int(f3), n3 - 2)
+            f0 -= i0
+            f1 -= i1
+            f2 -= i2
+            f3 -= i3
+            base = i0 * s0 + i1 * s1 + i2 * s2 + i3
+            g3 = 1.0 - f3
+            a = b = c = d = 0.0
+            for off0, w0 in ((0, 1.0 - f0), (s0, f0)):
+                for off1, w1 in ((0, 1.0 - f1), (s1, f1)):
+                    w01 = w0 * w1
+                    for off2, w2 in ((0, 1.0 - f2), (s2, f2)):
+                        k = base + off0 + off1 + off2
+                        p, q = flat[k], flat[k + 1]
+                        wp = w01 * w2 * g3
+                        wq = w01 * w2 * f3
+                        a += wp * p[0] + wq * q[0]
+                        b += wp * p[1] + wq * q[1]
+                        c += wp * p[2] + wq * q[2]
+                        d += wp * p[3] + wq * q[3]
+            return a, b, c, d
+
+        return interp
+
+
+def _grid(params: HeatPumpParams):
+    speed_step = (params.speed_max - params.speed_min) / (_SPEED_POINTS - 1)
+    lower = (params.speed_min, *(AXES[k][0] for k in ("temp_in", "temp_out", "hum_in")))
+    step = (speed_step, *(AXES[k][1] for k in ("temp_in", "temp_out", "hum_in")))
+    shape = (_SPEED_POINTS, *(AXES[k][2] for k in ("temp_in", "temp_out", "hum_in")))
+    return lower, step, shape
+
+
+def _solve_grid(params: HeatPumpParams, pressure: float) -> np.ndarray:
+    lower, step, shape = _grid(params)
+    axes = [lo + st * np.arange(n) for lo, st, n in zip(lower, step, shape, strict=True)]
+    speed, temp_in, temp_out, hum_in = np.meshgrid(*axes, indexing="ij")
+    hum_in = np.minimum(hum_in, hum_ratio_sat(temp_in, pressure))
+    cycle = solve_cycle(params, speed, temp_in, hum_in, temp_out, pressure)
+    return np.stack([cycle[name] for name in QUANTITIES], axis=-1)
+
+
+def _cache_key(params: HeatPumpParams, pressure: float) -> str:
+    try:
+        coolprop = metadata.version("CoolProp")
+    except metadata.PackageNotFoundError:  # pragma: no cover
+        coolprop = "unknown"
+    payload = {
+        "params": dataclasses.asdict(params),
+        "pressure": round(float(pressure), 3),
+        "grid": _grid(params),
+        "quantities": QUANTITIES,
+        "schema": _SCHEMA,
+        "coolprop": coolprop,
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:20]
+
+
+_MEMORY: dict[str, PerformanceMap] = {}
+
+
+def performance_map(
+    params: HeatPumpParams | None = None, pressure: float = P_STANDARD, *, use_cache: bool = True
+) -> PerformanceMap:
+    """
+    The performance map of a unit: from memory, from the disk cache, or solved now.
+
+    Parameters
+    ----------
+    params : HeatPumpParams, optional
+        The unit (default: the default unit).
+    pressure : float, default 101325
+        Barometric pressure at the site. [Pa]
+    use_cache : bool, default True
+        Read and write the disk cache. ``False`` always solves (used by tests).
+
+    Returns
+    -------
+    PerformanceMap
+    """
+    params = params or HeatPumpParams()
+    key = _cache_key(params, pressure)
+    if use_cache and key in _MEMORY:
+        return _MEMORY[key]
+    path = cache_dir() / f"map-{key}.npy"
+    values = None
+    if use_cache:
+        try:
+            values = np.load(path)
+        except (OSError, ValueError, EOFError):
+            values = None
+    lower, step, shape = _grid(params)
+    if values is None or values.shape != (*shape, len(QUANTITIES)):
+        values = _solve_grid(params, pressure)
+        if use_cache:
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npy")
+                np.save(tmp, values)
+                os.replace(tmp, path)
+            except OSError:
+                pass  # an unwritable cache only costs a rebuild next time
+    flat = [
+        tuple(row)
+        for row in values[..., :N_LOOP_QUANTITIES].reshape(-1, N_LOOP_QUANTITIES).tolist()
+    ]
+    result = PerformanceMap(
+        params=params,
+        pressure=float(pressure),
+        lower=tuple(float(v) for v in lower),
+        step=tuple(float(v) for v in step),
+        shape=tuple(int(v) for v in shape),
+        values=values,
+        _flat=flat,
+    )
+    if use_cache:
+        _MEMORY[key] = result
+    return result

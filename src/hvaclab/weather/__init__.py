@@ -1,0 +1,23 @@
+"""
+Weather for hvaclab: the :class:`Weather` data model, the bundled study profile and readers.
+
+>>> from hvaclab.weather import load_weather
+>>> weather = load_weather("tirana-2023-07")            # the study's 48 h (a reconstruction)
+>>> weather = load_weather("chicago.epw", start="07-15", hours=48)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from hvaclab.weather.core import Weather, validate_weather_frame
+from hvaclab.weather.profiles import bundled_names, tirana_2023_07
+from hvaclab.weather.readers import load_weather, read_csv, read_epw
+
+__all__ = [
+    "Weather",
+    "bundled_names",
+    "load_weather",
+    "read_csv",
+    "read_epw",
+    "tirana_2023_07",
+    "validate_weather_frame",
+]
