@@ -436,7 +436,6 @@ def solar_gains(params: HouseParams, weather, seconds) -> dict[str, np.ndarray]:
         opaque += (
             R_SE * ua_wall * (params.absorptance_wall * on_facade - 0.5 * H_R_SKY * DELTA_T_SKY)
         )
-    del wall_share
     on_roof = irradiance(params.roof_tilt, (180.0 + params.rotation) % 360.0)
     ua_roof = params.u_roof * params.roof_area
     opaque += R_SE * ua_roof * (params.absorptance_roof * on_roof - H_R_SKY * DELTA_T_SKY)
