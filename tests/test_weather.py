@@ -412,3 +412,15 @@ def test_validate_rejects_nan_and_a_plain_index():
 def test_weather_requires_all_six_columns():
     with pytest.raises(WeatherError, match=r"missing \['pressure'\]"):
         _weather(_hourly_frame([20.0, 21.0]).drop(columns="pressure"))
+
+
+def test_default_profile_falls_steadily_from_one_peak_to_the_next_minimum():
+    # The two design days are joined without a midnight step: from the 15th's maximum
+    # (15:00) to the 16th's minimum (05:00) the temperature never rises (tolerance 1e-9 K
+    # for round-off in the PCHIP evaluation).
+    weather = load_weather("tirana-2023-07")
+    temps = weather.data["temp_out"]
+    falling = temps["2023-07-15 15:00":"2023-07-16 05:00"].to_numpy()
+    assert np.all(np.diff(falling) <= 1e-9)
+    assert falling[0] == pytest.approx(38.0, abs=1e-9)
+    assert falling[-1] == pytest.approx(26.0, abs=1e-9)

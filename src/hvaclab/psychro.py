@@ -75,8 +75,15 @@ def sat_vapour_pressure(temp, *, over_ice=True):
     Hyland-Wexler correlations as given in ASHRAE Fundamentals (2017) eqs. (5) and (6); valid
     from -100 °C to 200 °C.
     """
+    t = np.asarray(temp, dtype=float)
+    result = np.exp(np.where((t < 0.0) & over_ice, _ln_sat_ice(t), _ln_sat_water(t)))
+    return result if result.ndim else float(result)
+
+
+def _ln_sat_ice(temp):
+    """Natural log of the saturation pressure over ice [ln Pa], Hyland-Wexler (ASHRAE eq. 5)."""
     t = np.asarray(temp, dtype=float) + ZERO_CELSIUS
-    ln_ice = (
+    return (
         -5.6745359e3 / t
         + 6.3925247
         - 9.677843e-3 * t
@@ -85,7 +92,12 @@ def sat_vapour_pressure(temp, *, over_ice=True):
         - 9.484024e-13 * t**4
         + 4.1635019 * np.log(t)
     )
-    ln_water = (
+
+
+def _ln_sat_water(temp):
+    """Natural log of the saturation pressure over liquid water [ln Pa] (ASHRAE eq. 6)."""
+    t = np.asarray(temp, dtype=float) + ZERO_CELSIUS
+    return (
         -5.8002206e3 / t
         + 1.3914993
         - 4.8640239e-2 * t
@@ -93,8 +105,6 @@ def sat_vapour_pressure(temp, *, over_ice=True):
         - 1.4452093e-8 * t**3
         + 6.5459673 * np.log(t)
     )
-    result = np.exp(np.where((t < ZERO_CELSIUS) & over_ice, ln_ice, ln_water))
-    return result if result.ndim else float(result)
 
 
 def hum_ratio_from_vapour_pressure(vapour_pressure, pressure=P_STANDARD):
@@ -242,15 +252,21 @@ def dew_point(hum_ratio, pressure=P_STANDARD):
     estimate reach machine precision between -60 °C and 60 °C).
     """
     pw = np.maximum(vapour_pressure_from_hum_ratio(hum_ratio, pressure), 1e-3)
-    # Magnus first guess, then Newton on ln(p_sat).
-    alpha = np.log(pw / 610.94)
-    t = 243.04 * alpha / (17.625 - alpha)
-    for _ in range(5):
-        f = np.log(sat_vapour_pressure(t)) - np.log(pw)
-        dfdt = (
-            np.log(sat_vapour_pressure(t + 1e-3)) - np.log(sat_vapour_pressure(t - 1e-3))
-        ) / 2e-3
-        t = t - f / dfdt
+    ln_pw = np.log(pw)
+
+    def invert(ln_p_sat):
+        # Magnus first guess, then Newton with a central-difference slope.
+        alpha = np.log(pw / 610.94)
+        t = 243.04 * alpha / (17.625 - alpha)
+        for _ in range(6):
+            slope = (ln_p_sat(t + 1e-4) - ln_p_sat(t - 1e-4)) / 2e-4
+            t = t - (ln_p_sat(t) - ln_pw) / slope
+        return t
+
+    # Above 0 °C the dew point (over water), below it the frost point (over ice), as
+    # :func:`sat_vapour_pressure` defines saturation.
+    dew = invert(_ln_sat_water)
+    t = np.where(dew >= 0.0, dew, invert(_ln_sat_ice))
     return t if np.ndim(t) else float(t)
 
 

@@ -146,7 +146,7 @@ def electric_power(flow, work_isentropic, speed, pressure_ratio, params):
     pressure_ratio : float or array
         Discharge over suction pressure. [-]
     params : HeatPumpParams
-        Uses ``eta_motor`` (motor and inverter) and the isentropic-efficiency parameters.
+        Uses the motor-and-inverter and the isentropic-efficiency parameters.
 
     Returns
     -------
@@ -158,5 +158,26 @@ def electric_power(flow, work_isentropic, speed, pressure_ratio, params):
     The compressor is hermetic: the motor and inverter losses heat the refrigerant (the motor
     sits in the gas stream), so all of this power leaves through the condenser.
     """
-    eta = isentropic_efficiency(speed, pressure_ratio, params) * params.eta_motor
+    eta = isentropic_efficiency(speed, pressure_ratio, params) * motor_efficiency(speed, params)
     return flow * work_isentropic / eta
+
+
+def motor_efficiency(speed, params):
+    """
+    Efficiency of the brushless DC motor and its inverter together.
+
+    Parameters
+    ----------
+    speed : float or array
+        Compressor speed. [rps]
+    params : HeatPumpParams
+        Uses ``eta_motor_at_min``, ``eta_motor_at_max``, ``speed_min``, ``speed_max``.
+
+    Returns
+    -------
+    float or array
+        Shaft power over electrical input, linear in speed: at low speed and light torque the
+        fixed (iron, switching, control) losses weigh more. [-]
+    """
+    x = speed_fraction(speed, params.speed_min, params.speed_max)
+    return params.eta_motor_at_min + (params.eta_motor_at_max - params.eta_motor_at_min) * x

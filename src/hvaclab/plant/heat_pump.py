@@ -67,8 +67,10 @@ class HeatPumpParams:
     """Built-in pressure ratio at which the isentropic efficiency peaks. [-]"""
     ratio_penalty: float = 0.15
     """Fall of isentropic efficiency per (ln of the ratio's departure from design)^2. [-]"""
-    eta_motor: float = 0.92
-    """Efficiency of the motor and inverter together. [-]"""
+    eta_motor_at_min: float = 0.80
+    """Efficiency of motor and inverter together at minimum speed. [-]"""
+    eta_motor_at_max: float = 0.92
+    """Efficiency of motor and inverter together at maximum speed. [-]"""
     ua_evap: float = 620.0
     """Indoor-coil conductance at nominal indoor air flow. [W/K]"""
     ua_cond: float = 1600.0
@@ -83,6 +85,8 @@ class HeatPumpParams:
     """Indoor fan electrical power at nominal air flow. [W]"""
     power_fan_out: float = 95.0
     """Outdoor fan electrical power at nominal air flow. [W]"""
+    power_controls: float = 8.0
+    """Control board and inverter standby, drawn at all times, running or not. [W]"""
     command_min: float = 0.23
     """Smallest running command (minimum speed over maximum speed, 30/120 rounded). [-]"""
     speed_ramp: float = 1.5
@@ -113,7 +117,8 @@ class HeatPumpParams:
             "eta_is_at_max": (0.2, 1.0),
             "pressure_ratio_design": (1.2, 10.0),
             "ratio_penalty": (0.0, 1.0),
-            "eta_motor": (0.3, 1.0),
+            "eta_motor_at_min": (0.3, 1.0),
+            "eta_motor_at_max": (0.3, 1.0),
             "ua_evap": (10.0, 1e5),
             "ua_cond": (10.0, 1e5),
             "airflow_in": (0.01, 20.0),
@@ -121,6 +126,7 @@ class HeatPumpParams:
             "airflow_min_fraction": (0.1, 1.0),
             "power_fan_in": (0.0, 5e3),
             "power_fan_out": (0.0, 1e4),
+            "power_controls": (0.0, 500.0),
             "command_min": (0.01, 1.0),
             "speed_ramp": (0.01, 1e3),
             "tau_evap": (1.0, 3600.0),

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from hvaclab._compat import quiet_pvlib
 from hvaclab.errors import ConfigError
 from hvaclab.psychro import CP_DRY_AIR, density_dry_air
 
@@ -402,12 +403,13 @@ def solar_gains(params: HouseParams, weather, seconds) -> dict[str, np.ndarray]:
     seconds = np.asarray(seconds, dtype=float)
     sample = weather.sample(seconds)
     times = weather.times(seconds)
-    position = pvlib.solarposition.get_solarposition(
-        times, weather.latitude, weather.longitude, altitude=weather.altitude
-    )
+    with quiet_pvlib():
+        position = pvlib.solarposition.get_solarposition(
+            times, weather.latitude, weather.longitude, altitude=weather.altitude
+        )
+        dni_extra = pvlib.irradiance.get_extra_radiation(times).to_numpy()
     zenith = position["apparent_zenith"].to_numpy()
     azimuth = position["azimuth"].to_numpy()
-    dni_extra = pvlib.irradiance.get_extra_radiation(times).to_numpy()
 
     def irradiance(tilt, surface_azimuth):
         poa = pvlib.irradiance.get_total_irradiance(

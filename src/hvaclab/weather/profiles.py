@@ -11,7 +11,6 @@ References
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -21,6 +20,7 @@ from pvlib.location import Location
 from scipy.interpolate import PchipInterpolator
 
 from hvaclab import psychro
+from hvaclab._compat import quiet_pvlib
 from hvaclab.weather.core import Weather
 
 #: ASHRAE design-day fraction of the daily range below the daily maximum, hours 1..24 [1]. [-]
@@ -46,8 +46,8 @@ PROFILE_SPACING = 900.0
 
 
 def design_day_temperatures(temp_max: ArrayLike, daily_range: float) -> np.ndarray:
-    """
-    Hourly dry-bulb temperatures of consecutive ASHRAE design days.
+    r"""
+    Hourly dry-bulb temperatures of consecutive ASHRAE design days, joined continuously.
 
     Parameters
     ----------
@@ -63,14 +63,28 @@ def design_day_temperatures(temp_max: ArrayLike, daily_range: float) -> np.ndarr
 
     Notes
     -----
-    :math:`T(h) = T_{max} - f(h)\\,DR` with the fractions :data:`DESIGN_DAY_FRACTIONS` [1] for
-    hours 1..24. Hour 24 of a day is 00:00 of the next, so day :math:`d` owns its hours 1..24;
-    00:00 of the first day takes hour 24's fraction with the first day's maximum.
+    One design day is :math:`T(h) = T_{max} - f(h)\,DR` with the fractions
+    :data:`DESIGN_DAY_FRACTIONS` [1] (minimum at 05:00, maximum at 14:00-15:00). Stringing
+    days with different maxima together that way would put a step at every midnight (from
+    26.5 °C up to 27.7 °C between the study's two days). Instead, each day's rising branch
+    (05:00 to 15:00) runs from its own minimum :math:`T_{max,d} - DR` to its maximum, and each
+    falling branch (15:00 to 05:00 the next day) runs from the day's maximum to the next day's
+    minimum with the same fractions:
+    :math:`T = T_{max,d} - f(h)\,(T_{max,d} - T_{max,d+1} + DR)`. The days before the first and
+    after the last are taken equal to them. Equal maxima give the plain design day.
     """
     temp_max = np.atleast_1d(np.asarray(temp_max, dtype=float))
-    days = temp_max[:, None] - DESIGN_DAY_FRACTIONS[None, :] * daily_range
-    first = temp_max[0] - DESIGN_DAY_FRACTIONS[-1] * daily_range
-    return np.concatenate([[first], days.ravel()])
+    padded = np.concatenate([temp_max[:1], temp_max, temp_max[-1:]])
+    f = DESIGN_DAY_FRACTIONS
+    hours = np.arange(1, 25)
+    values = [padded[0] - f[-1] * (padded[0] - padded[1] + daily_range)]  # 00:00, day 1
+    for d in range(1, temp_max.size + 1):
+        previous, today, following = padded[d - 1], padded[d], padded[d + 1]
+        early = previous - f * (previous - today + daily_range)  # falling from yesterday
+        rising = today - f * daily_range
+        late = today - f * (today - following + daily_range)  # falling toward tomorrow
+        values.extend(np.where(hours < 5, early, np.where(hours <= 15, rising, late)))
+    return np.asarray(values)
 
 
 def clear_sky_interval_irradiance(
@@ -99,9 +113,7 @@ def clear_sky_interval_irradiance(
     midpoint (stamp minus half the spacing), matching the EPW convention of :class:`Weather`.
     """
     half = (times[1] - times[0]) / 2
-    with warnings.catch_warnings():
-        # pvlib 0.16 still calls DatetimeIndex.dayofyear, deprecated by pandas 3; harmless.
-        warnings.filterwarnings("ignore", message=".*dayofyear", category=DeprecationWarning)
+    with quiet_pvlib():
         sky = location.get_clearsky(
             times - half, model="ineichen", linke_turbidity=linke_turbidity
         )
@@ -126,8 +138,9 @@ def tirana_2023_07() -> Weather:
     profile therefore takes the ASHRAE design-day shape [1] with daily maxima 38 °C (15th) and
     40 °C (16th) and a daily range of 14 K (minima 24 °C and 26 °C near 05:00):
 
-    - temperature: hourly design-day points (:func:`design_day_temperatures`) interpolated with
-      a monotone cubic (PCHIP), so it is smooth between hours and keeps the hourly extremes;
+    - temperature: hourly design-day points, joined continuously across midnight
+      (:func:`design_day_temperatures`), interpolated with a monotone cubic (PCHIP), so it is
+      smooth between hours and keeps the hourly extremes;
     - irradiance: pvlib's Ineichen clear sky with Linke turbidity 3.5 (hazy Mediterranean
       summer), as interval averages (:func:`clear_sky_interval_irradiance`); no clouds;
     - humidity ratio: constant 0.0105 kg/kg (dew point about 14.6 °C), an assumption typical of

@@ -1,0 +1,197 @@
+"""
+The ``hvaclab`` command line: parses arguments, calls the public API, writes files, prints.
+
+Every command takes ``--out DIR`` (default ``results/<command>``). Bad input (a missing file,
+a bad value, an unknown option) prints one line ``error: ...`` and exits with status 2; all
+input is checked before anything is written, and files are replaced atomically, so an
+earlier run's results are never left half-overwritten.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hvaclab import __version__
+from hvaclab.errors import ConfigError, HvaclabError
+
+#: Exit status for bad input (as argparse and click use).
+EXIT_BAD_INPUT = 2
+
+app = typer.Typer(
+    name="hvaclab",
+    help="A virtual lab for residential HVAC control.",
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+
+def _version(value: bool):
+    if value:
+        print(f"hvaclab {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+):
+    """A virtual lab for residential HVAC control."""
+
+
+def _out_dir(out: Path | None, command: str) -> Path:
+    path = out if out is not None else Path("results") / command
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"--out {path} exists and is not a folder")
+    return path
+
+
+def _console():
+    from rich.console import Console
+
+    return Console()
+
+
+@app.command()
+def simulate(
+    speed: Annotated[
+        float | None,
+        typer.Option(help="Constant compressor command in [0, 1] (0 = off, 0.23..1 running)."),
+    ] = None,
+    speed_profile: Annotated[
+        Path | None,
+        typer.Option(help="CSV with columns time [s], command [-] (held until the next row)."),
+    ] = None,
+    hours: Annotated[
+        float | None, typer.Option(help="Length of the period [h] (default 48).")
+    ] = None,
+    weather: Annotated[
+        str, typer.Option(help="Bundled profile name, or an .epw or .csv file.")
+    ] = "tirana-2023-07",
+    start: Annotated[
+        str | None, typer.Option(help="First day MM-DD (default: the start of the data).")
+    ] = None,
+    dt: Annotated[float, typer.Option(help="Plant time step [s].")] = 10.0,
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+):
+    """One open-loop run of the plant: writes timeseries.csv, summary.json, simulate.png."""
+    from hvaclab import io
+    from hvaclab.errors import CommandError
+    from hvaclab.plant.plant import Plant, check_command
+    from hvaclab.weather import load_weather
+
+    if (speed is None) == (speed_profile is None):
+        raise CommandError("give exactly one of --speed and --speed-profile")
+    out_dir = _out_dir(out, "simulate")
+    if speed is not None:
+        check_command(speed)
+    profile = io.read_command_profile(speed_profile) if speed_profile is not None else None
+    wx = load_weather(weather, start=start, hours=48.0 if hours is None else hours)
+    t0 = time.perf_counter()
+    plant = Plant(weather=wx, dt=dt)
+    if profile is not None:
+        commands = io.hold_profile(*profile, plant.n_steps, plant.dt)
+    else:
+        commands = speed
+    result = plant.run(commands)
+    wall = time.perf_counter() - t0
+
+    summary = result.summary()
+    summary["energy_balance"] = result.energy_balance()
+    summary["wall_time_s"] = wall
+    summary["hvaclab_version"] = __version__
+    summary["command"] = (
+        {"profile": str(speed_profile)} if profile is not None else {"constant": speed}
+    )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    io.write_frame_csv(out_dir / "timeseries.csv", result.timeseries)
+    io.write_json(out_dir / "summary.json", summary)
+    from hvaclab.report.figures import plot_plant_run, save_figure
+
+    figure = out_dir / "simulate.png"
+    tmp = out_dir / ".simulate.tmp.png"
+    save_figure(plot_plant_run(result), tmp)
+    tmp.replace(figure)
+    _print_summary(summary, out_dir)
+
+
+def _print_summary(summary: dict, out_dir: Path) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text(f"hvaclab simulate: {summary['weather']}, {summary['hours']:g} h"))
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    rows = [
+        ("electrical energy [kWh]", f"{summary['energy_elec']:.2f}"),
+        ("cooling energy [kWh]", f"{summary['energy_cool']:.2f}"),
+        ("  of which latent [kWh]", f"{summary['energy_lat']:.2f}"),
+        ("condenser heat [kWh]", f"{summary['energy_cond']:.2f}"),
+        ("house heat gain [kWh]", f"{summary['energy_house']:.2f}"),
+        ("mean electrical power [kW]", f"{summary['power_elec_mean']:.3f}"),
+        ("mean cooling power [kW]", f"{summary['power_cool_mean']:.3f}"),
+        ("seasonal COP [-]", f"{summary['cop_seasonal'] or 0:.2f}"),
+        (
+            "indoor air mean / min / max [°C]",
+            f"{summary['temp_in_mean']:.2f} / {summary['temp_in_min']:.2f} / "
+            f"{summary['temp_in_max']:.2f}",
+        ),
+        ("indoor RH mean [%]", f"{summary['rel_hum_in_mean']:.1f}"),
+        ("compressor starts", str(summary["compressor_starts"])),
+        ("wall time [s]", f"{summary['wall_time_s']:.2f}"),
+    ]
+    for name, value in rows:
+        table.add_row(Text(name), Text(value))
+    console = _console()
+    console.print(table)
+    console.print(f"wrote {out_dir}/timeseries.csv, summary.json, simulate.png")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """
+    Entry point of the ``hvaclab`` console script.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 on bad input (one line ``error: ...`` on stderr).
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args:
+        args = ["--help"]
+    try:
+        app(args=args, prog_name="hvaclab", standalone_mode=False)
+    except HvaclabError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        # A file we were asked to write could not be (read-only folder, disk full).
+        print(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:
+        # typer's (click's) own signals; typer may vendor click, so match them by shape.
+        name = type(exc).__name__
+        if name == "Exit":
+            return int(getattr(exc, "exit_code", 0) or 0)
+        if name == "Abort":
+            print("error: aborted", file=sys.stderr)
+            return 130
+        if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):
+            message = " ".join(exc.format_message().split())
+            print(f"error: {message}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        raise
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,807 @@
+r"""
+The plant: house, heat pump and weather stepped together at a fixed time step.
+
+One step of length ``dt`` (default 10 s) holds the compressor command and the weather (taken at
+the step's midpoint) and advances, in order:
+
+1. the compressor: the command becomes a target speed
+   (:func:`~hvaclab.plant.heat_pump.command_to_speed`); a stopped compressor restarts at
+   minimum speed once its anti-short-cycle delay has passed, a running one ramps toward the
+   target at ``speed_ramp``;
+2. the refrigerant cycle's steady state at that speed and the current room and outdoor air,
+   from the performance map;
+3. the coils: delivered sensible and latent cooling and the condenser's rejection follow the
+   steady state through first-order lags (``tau_evap``, ``tau_cond``: coil metal and charge).
+   The lag's deficit is cold (or heat) stored in the coil. When the compressor stops, the
+   pressures equalise through the expansion device and hot refrigerant from the condenser
+   destroys the evaporator's stored cold: that is the cycling loss, and it makes a start cost
+   about ``tau_evap`` seconds of full capacity;
+4. the house (exact zero-order-hold step of its linear RC network) and its moisture balance.
+
+Each logged row describes the step that starts at its time: states at the start of the step,
+flows averaged over the step. Energy balances therefore close exactly, with the refrigerant
+side's stored energy and the house's stored heat accounted for
+(:meth:`PlantResult.energy_balance`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from hvaclab.errors import CommandError, ConfigError
+from hvaclab.plant.heat_pump import HeatPumpParams, airflow_fraction, command_to_speed, fan_power
+from hvaclab.plant.house import HouseNetwork, HouseParams, house_network, solar_gains
+from hvaclab.plant.performance_map import PerformanceMap, performance_map
+from hvaclab.psychro import rel_hum
+
+#: Longest plant step accepted. [s]
+DT_MAX = 600.0
+#: Seconds in an hour, joules in a kilowatt-hour.
+SECONDS_PER_HOUR = 3600.0
+JOULES_PER_KWH = 3.6e6
+
+#: Columns of :attr:`PlantResult.timeseries`, with their units (the glossary's names).
+COLUMNS = {
+    "command": "-",
+    "speed": "-",
+    "speed_rps": "rps",
+    "running": "-",
+    "temp_in": "°C",
+    "temp_op": "°C",
+    "temp_mass": "°C",
+    "hum_ratio_in": "kg/kg",
+    "rel_hum_in": "%",
+    "temp_out": "°C",
+    "hum_ratio_out": "kg/kg",
+    "power_elec": "W",
+    "power_comp": "W",
+    "power_fans": "W",
+    "power_controls": "W",
+    "power_cool": "W",
+    "power_sens": "W",
+    "power_lat": "W",
+    "power_cond": "W",
+    "power_house": "W",
+    "power_solar": "W",
+    "power_internal": "W",
+    "cond_rate": "kg/s",
+    "cop": "-",
+    "temp_evap": "°C",
+    "temp_cond": "°C",
+}
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Initial state of the plant's slow variables (the unit starts off, its coils at rest)."""
+
+    temp_in: float = 26.0
+    """Indoor air temperature. [°C]"""
+    temp_mass: float = 26.0
+    """Temperature of the building mass. [°C]"""
+    hum_ratio_in: float | None = None
+    """Indoor humidity ratio; ``None`` takes the outdoor value at the start. [kg/kg]"""
+
+    def __post_init__(self):
+        for name in ("temp_in", "temp_mass"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not -30.0 <= value <= 60.0:
+                raise ConfigError(f"initial.{name} = {value!r} is outside -30..60 °C")
+        w = self.hum_ratio_in
+        if w is not None and (not isinstance(w, int | float) or not 0.0 < w < 0.05):
+            raise ConfigError(f"initial.hum_ratio_in = {w!r} is outside 0..0.05 kg/kg")
+
+
+def check_command(u) -> float:
+    """Validate one compressor command: a finite number in [0, 1] (:class:`CommandError`)."""
+    try:
+        value = float(u)
+    except (TypeError, ValueError):
+        raise CommandError(f"compressor command {u!r} is not a number") from None
+    if not (0.0 <= value <= 1.0):  # also rejects NaN
+        raise CommandError(f"compressor command {value} is outside [0, 1]")
+    return value
+
+
+def check_commands(commands) -> np.ndarray:
+    """
+    Validate a series of compressor commands.
+
+    Parameters
+    ----------
+    commands : array-like
+        Commands in [0, 1]. [-]
+
+    Returns
+    -------
+    ndarray of float
+
+    Raises
+    ------
+    CommandError
+        If a command is not a finite number in [0, 1] (the first bad one is named).
+    """
+    try:
+        values = np.asarray(commands, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise CommandError("compressor commands must be numbers in [0, 1]") from None
+    bad = ~((values >= 0.0) & (values <= 1.0))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise CommandError(f"compressor command {values[i]} at step {i} is outside [0, 1]")
+    return values
+
+
+class Plant:
+    """
+    House, heat pump and weather, stepped at ``dt`` with a compressor command.
+
+    Parameters
+    ----------
+    house : HouseParams, optional
+        The house (default: the default 120 m2 house).
+    heat_pump : HeatPumpParams, optional
+        The unit (default: the default 8 kW-class R410A unit).
+    weather : hvaclab.weather.Weather, optional
+        The period to simulate (default: the bundled ``tirana-2023-07``).
+    dt : float, default 10
+        Plant step. [s]
+    initial : PlantState, optional
+        Initial indoor state (default: 26 °C air and mass, outdoor humidity).
+
+    Examples
+    --------
+    >>> plant = Plant()
+    >>> result = plant.run(0.6)              # constant command over the whole period
+    >>> result.summary()["energy_elec"]      # kWh  # doctest: +SKIP
+
+    A controller drives it step by step::
+
+        obs = plant.reset()
+        while not plant.done:
+            obs = plant.advance(controller(obs), duration=60.0)
+        result = plant.result()
+    """
+
+    def __init__(
+        self,
+        house: HouseParams | None = None,
+        heat_pump: HeatPumpParams | None = None,
+        weather=None,
+        *,
+        dt: float = 10.0,
+        initial: PlantState | None = None,
+    ):
+        from hvaclab.weather import tirana_2023_07
+
+        if isinstance(dt, bool) or not isinstance(dt, int | float) or not 0.0 < dt <= DT_MAX:
+            raise ConfigError(f"dt = {dt!r} s is outside (0, {DT_MAX:g}] s")
+        self.house = house if house is not None else HouseParams()
+        self.heat_pump = heat_pump if heat_pump is not None else HeatPumpParams()
+        self.weather = weather if weather is not None else tirana_2023_07()
+        self.dt = float(dt)
+        self.n_steps = math.floor(self.weather.duration / self.dt + 1e-9)
+        if self.n_steps < 1:
+            raise ConfigError(
+                f"dt = {dt} s is longer than the weather period ({self.weather.duration:g} s)"
+            )
+        self.network: HouseNetwork = house_network(self.house)
+        self._ad, self._bd, self._am, self._bm = self.network.discretise(self.dt)
+        self._prepare_boundary()
+        self.map: PerformanceMap = performance_map(
+            self.heat_pump, pressure=float(np.mean(self._boundary["pressure"]))
+        )
+        self._interp = self.map.loop_interpolator()
+        self.reset(initial)
+
+    # -- set-up ---------------------------------------------------------------------------
+
+    def _prepare_boundary(self):
+        """Weather and gains at each step's midpoint, and their fixed share of the house update."""
+        mid = (np.arange(self.n_steps) + 0.5) * self.dt
+        sample = self.weather.sample(mid)
+        gains = solar_gains(self.house, self.weather, mid)
+        net = self.network
+        internal = np.full(self.n_steps, self.house.internal_gains * self.house.floor_area)
+        solar = gains["solar_windows"] + gains["solar_opaque"]
+        # ISO 13790 annex C: half the internal gains are convective (air node); the rest and
+        # the solar gains are split between the surface and the mass nodes.
+        radiant = 0.5 * internal + solar
+        phi = np.stack(
+            [
+                sample["temp_out"],
+                np.full(self.n_steps, self.house.temp_ground),
+                0.5 * internal,
+                net.frac_surface * radiant,
+                net.frac_mass * radiant,
+            ]
+        )
+        self._boundary = {
+            "temp_out": sample["temp_out"],
+            "hum_ratio_out": sample["hum_ratio_out"],
+            "pressure": sample["pressure"],
+            "power_solar": solar,
+            "power_internal": internal,
+            "phi": phi,
+        }
+        forced = self._bd @ phi  # the house update's part that does not depend on the unit
+        self._forced_air = forced[0].tolist()
+        self._forced_mass = forced[1].tolist()
+        self._temp_out = sample["temp_out"].tolist()
+        self._hum_out = sample["hum_ratio_out"].tolist()
+
+    def reset(self, initial: PlantState | None = None) -> dict:
+        """
+        Return to the start of the period with the unit off.
+
+        Parameters
+        ----------
+        initial : PlantState, optional
+            Initial indoor state; by default the one given to the constructor.
+
+        Returns
+        -------
+        dict
+            The first observation (see :meth:`observe`).
+        """
+        if initial is not None:
+            self.initial = initial
+        elif not hasattr(self, "initial") or self.initial is None:
+            self.initial = PlantState()
+        init = self.initial
+        hum = init.hum_ratio_in if init.hum_ratio_in is not None else self._hum_out[0]
+        self.k = 0
+        self._x = [float(init.temp_in), float(init.temp_mass), float(hum)]
+        # Refrigerant side: speed, lags (sens, lat, condensate, rejection), stop time.
+        self._speed = 0.0
+        self._lags = [0.0, 0.0, 0.0, 0.0]
+        self._last_stop = -math.inf
+        self._starts = 0
+        n = self.n_steps
+        self._log = {
+            name: [0.0] * n
+            for name in (
+                "command",
+                "speed_rps",
+                "temp_in",
+                "temp_mass",
+                "hum_ratio_in",
+                "power_sens",
+                "power_lat",
+                "cond_rate",
+                "power_cond",
+                "power_comp",
+            )
+        }
+        self._last_power_elec = self.heat_pump.power_controls
+        return self.observe()
+
+    # -- stepping -------------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Time since the start of the period. [s]"""
+        return self.k * self.dt
+
+    @property
+    def done(self) -> bool:
+        """True once the whole weather period has been simulated."""
+        return self.k >= self.n_steps
+
+    def observe(self) -> dict:
+        """
+        What a thermostat or controller can measure now.
+
+        Returns
+        -------
+        dict
+            ``time`` [s], ``temp_in`` [°C], ``hum_ratio_in`` [kg/kg], ``temp_out`` [°C] (at the
+            current step), ``power_elec`` [W] (average over the last step), ``speed`` [-]
+            (actual over maximum), ``running`` (bool).
+        """
+        k = min(self.k, self.n_steps - 1)
+        return {
+            "time": self.time,
+            "temp_in": self._x[0],
+            "hum_ratio_in": self._x[2],
+            "temp_out": self._temp_out[k],
+            "power_elec": self._last_power_elec,
+            "speed": self._speed / self.heat_pump.speed_max,
+            "running": self._speed > 0.0,
+        }
+
+    def step(self, command: float) -> dict:
+        """Advance one plant step with ``command`` held; returns the new observation."""
+        return self.advance(command, self.dt)
+
+    def advance(self, command: float, duration: float) -> dict:
+        """
+        Advance by ``duration`` (rounded to whole steps, at least one) with ``command`` held.
+
+        Parameters
+        ----------
+        command : float
+            Compressor command in [0, 1]. [-]
+        duration : float
+            Time to advance. [s]
+
+        Returns
+        -------
+        dict
+            The observation at the end (see :meth:`observe`).
+        """
+        u = check_command(command)
+        if not (isinstance(duration, int | float) and 0.0 < duration < math.inf):
+            raise ConfigError(f"duration {duration!r} s must be a positive number")
+        n = max(1, round(duration / self.dt))
+        self._simulate([u] * min(n, self.n_steps - self.k))
+        return self.observe()
+
+    def run(self, commands) -> PlantResult:
+        """
+        Simulate the whole period from the initial state with given commands.
+
+        Parameters
+        ----------
+        commands : float or array-like
+            One command held throughout, or one per plant step (``n_steps`` values). [-]
+
+        Returns
+        -------
+        PlantResult
+        """
+        values = check_commands(commands)
+        if values.size == 1:
+            values = np.full(self.n_steps, values[0])
+        elif values.size != self.n_steps:
+            raise CommandError(
+                f"got {values.size} commands for {self.n_steps} plant steps of {self.dt:g} s"
+            )
+        self.reset()
+        self._simulate(values.tolist())
+        return self.result()
+
+    def _simulate(self, commands: list[float]) -> None:
+        """The time loop: pure-Python floats throughout (no numpy scalars in the loop)."""
+        hp = self.heat_pump
+        dt = self.dt
+        speed_min, speed_max = hp.speed_min, hp.speed_max
+        ramp = hp.speed_ramp * dt
+        off_below = 0.5 * hp.command_min
+        min_off = hp.min_off_time
+        tau_e, tau_c = hp.tau_evap, hp.tau_cond
+        a_e, a_c = math.exp(-dt / tau_e), math.exp(-dt / tau_c)
+        r_e, r_c = tau_e / dt, tau_c / dt
+        (ad00, ad01), (ad10, ad11) = self._ad.tolist()
+        bd_air_a, bd_air_m = float(self._bd[0, 2]), float(self._bd[1, 2])
+        net = self.network
+        # Moisture: M dw/dt = m_ve (w_out - w) + G - m_cond, exact for w over a step.
+        moisture_mass = net.air_mass * self.house.moisture_capacity
+        a_w = math.exp(-dt * net.flow_ve / moisture_mass)
+        gain_w = self.house.moisture_gains / SECONDS_PER_HOUR
+        flow_ve = net.flow_ve
+        forced_a, forced_m = self._forced_air, self._forced_mass
+        temp_out, hum_out = self._temp_out, self._hum_out
+        interp = self._interp
+        log = self._log
+        (
+            log_u,
+            log_n,
+            log_ta,
+            log_tm,
+            log_w,
+            log_qs,
+            log_ql,
+            log_mc,
+            log_qc,
+            log_pc,
+        ) = (
+            log[name]
+            for name in (
+                "command",
+                "speed_rps",
+                "temp_in",
+                "temp_mass",
+                "hum_ratio_in",
+                "power_sens",
+                "power_lat",
+                "cond_rate",
+                "power_cond",
+                "power_comp",
+            )
+        )
+        ta, tm, w = self._x
+        speed = self._speed
+        qs, ql, mc, qc = self._lags
+        last_stop, starts = self._last_stop, self._starts
+        k = self.k
+        for u in commands:
+            t = k * dt
+            # Inline copy of heat_pump.command_to_speed (a call per step would cost 1 us).
+            target = max(u, hp.command_min) * speed_max if u >= off_below else 0.0
+            if speed > 0.0:
+                if target == 0.0:
+                    # Stop: pressure equalisation spends the evaporator's stored cold against
+                    # the condenser's stored heat.
+                    speed = 0.0
+                    last_stop = t
+                    stored_cold = tau_e * (qs + ql)
+                    stored_heat = tau_c * qc
+                    if stored_cold > 0.0:
+                        spent = min(stored_cold, stored_heat)
+                        keep = 1.0 - spent / stored_cold
+                        qs, ql, mc = qs * keep, ql * keep, mc * keep
+                        qc -= spent / tau_c
+                else:
+                    step = target - speed
+                    speed += ramp if step > ramp else (-ramp if step < -ramp else step)
+            elif target > 0.0 and t - last_stop >= min_off:
+                speed = speed_min
+                starts += 1
+            o = temp_out[k]
+            if speed > 0.0:
+                ss_s, ss_l, ss_m, pc = interp(speed, ta, o, w)
+                ss_c = ss_s + ss_l + pc
+            else:
+                ss_s = ss_l = ss_m = ss_c = pc = 0.0
+            # First-order lags, exact for a held input; the step averages close the energy.
+            ns = ss_s + (qs - ss_s) * a_e
+            nl = ss_l + (ql - ss_l) * a_e
+            nm = ss_m + (mc - ss_m) * a_e
+            nc = ss_c + (qc - ss_c) * a_c
+            mean_s = ss_s - r_e * (ns - qs)
+            mean_l = ss_l - r_e * (nl - ql)
+            mean_m = ss_m - r_e * (nm - mc)
+            mean_c = ss_c - r_c * (nc - qc)
+            qs, ql, mc, qc = ns, nl, nm, nc
+            log_u[k] = u
+            log_n[k] = speed
+            log_ta[k] = ta
+            log_tm[k] = tm
+            log_w[k] = w
+            log_qs[k] = mean_s
+            log_ql[k] = mean_l
+            log_mc[k] = mean_m
+            log_qc[k] = mean_c
+            log_pc[k] = pc
+            # House (exact ZOH) and moisture.
+            ta, tm = (
+                ad00 * ta + ad01 * tm + forced_a[k] - bd_air_a * mean_s,
+                ad10 * ta + ad11 * tm + forced_m[k] - bd_air_m * mean_s,
+            )
+            w_eq = hum_out[k] + (gain_w - mean_m) / flow_ve
+            w = w_eq + (w - w_eq) * a_w
+            k += 1
+        self._x = [ta, tm, w]
+        self._speed = speed
+        self._lags = [qs, ql, mc, qc]
+        self._last_stop, self._starts = last_stop, starts
+        self.k = k
+        if k > 0:
+            fans = float(fan_power(log_n[k - 1], hp))
+            self._last_power_elec = log_pc[k - 1] + fans + hp.power_controls
+
+    # -- results --------------------------------------------------------------------------
+
+    def result(self) -> PlantResult:
+        """
+        The run so far as a :class:`PlantResult` (time series of the simulated steps).
+
+        Raises
+        ------
+        ConfigError
+            If no step has been simulated yet.
+        """
+        n = self.k
+        if n == 0:
+            raise ConfigError("no plant step has been simulated yet")
+        hp, net = self.heat_pump, self.network
+        log = {name: np.asarray(values[:n]) for name, values in self._log.items()}
+        b = {name: value[..., :n] for name, value in self._boundary.items()}
+        speed_rps = log["speed_rps"]
+        running = speed_rps > 0.0
+        # Step-average house temperatures (exact), for the envelope flows.
+        phi = b["phi"].copy()
+        phi[2] = phi[2] - log["power_sens"]
+        x = np.stack([log["temp_in"], log["temp_mass"]])
+        x_mean = self._am @ x + self._bm @ phi
+        _, _, c_s = net.continuous()
+        temp_surface = c_s[:2] @ x_mean + c_s[2:] @ phi
+        temp_out = b["temp_out"]
+        envelope = (
+            net.h_ve * (temp_out - x_mean[0])
+            + net.h_win * (temp_out - temp_surface)
+            + net.h_em * (temp_out - x_mean[1])
+            + net.h_eg * (self.house.temp_ground - x_mean[1])
+        )
+        # Gains as the nodes receive them: ISO 13790's split sends a share of the radiant
+        # gains (h_win / (9.1 A_t)) straight back out through the glazing.
+        gains = b["phi"][2] + b["phi"][3] + b["phi"][4]
+        power_house = envelope + gains
+        power_fans = fan_power(speed_rps, hp)
+        power_controls = np.full(n, hp.power_controls)
+        power_elec = log["power_comp"] + power_fans + power_controls
+        power_cool = log["power_sens"] + log["power_lat"]
+        at = self.map.interpolate(
+            np.where(running, speed_rps, hp.speed_min),
+            log["temp_in"],
+            temp_out,
+            log["hum_ratio_in"],
+        )
+        nan = np.full(n, np.nan)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cop = np.where(running, power_cool / power_elec, np.nan)
+        # Operative temperature: mean of air and surface (ISO 13790, C.10).
+        temp_surface_start = c_s[:2] @ x + c_s[2:] @ phi
+        frame = pd.DataFrame(
+            {
+                "command": log["command"],
+                "speed": speed_rps / hp.speed_max,
+                "speed_rps": speed_rps,
+                "running": running.astype(int),
+                "temp_in": log["temp_in"],
+                "temp_op": 0.5 * (log["temp_in"] + temp_surface_start),
+                "temp_mass": log["temp_mass"],
+                "hum_ratio_in": log["hum_ratio_in"],
+                "rel_hum_in": 100.0 * rel_hum(log["temp_in"], log["hum_ratio_in"], b["pressure"]),
+                "temp_out": temp_out,
+                "hum_ratio_out": b["hum_ratio_out"],
+                "power_elec": power_elec,
+                "power_comp": log["power_comp"],
+                "power_fans": power_fans,
+                "power_controls": power_controls,
+                "power_cool": power_cool,
+                "power_sens": log["power_sens"],
+                "power_lat": log["power_lat"],
+                "power_cond": log["power_cond"],
+                "power_house": power_house,
+                "power_solar": b["power_solar"],
+                "power_internal": b["power_internal"],
+                "cond_rate": log["cond_rate"],
+                "cop": cop,
+                "temp_evap": np.where(running, at["temp_evap"], nan),
+                "temp_cond": np.where(running, at["temp_cond"], nan),
+            },
+            index=pd.Index(np.arange(n) * self.dt, name="time"),
+        )
+        qs, ql, _, qc = self._lags
+        hp_ = self.heat_pump
+        final = {
+            "temp_in": self._x[0],
+            "temp_mass": self._x[1],
+            "hum_ratio_in": self._x[2],
+            "stored_cold_evap": hp_.tau_evap * (qs + ql),
+            "stored_heat_cond": hp_.tau_cond * qc,
+            "compressor_starts": self._starts,
+        }
+        grid_exits = _count_grid_exits(self.map, frame[running])
+        return PlantResult(
+            timeseries=frame,
+            dt=self.dt,
+            final=final,
+            house=self.house,
+            heat_pump=self.heat_pump,
+            network=net,
+            weather_name=self.weather.name,
+            start=self.weather.start,
+            grid_exits=grid_exits,
+        )
+
+
+def _count_grid_exits(pmap: PerformanceMap, frame: pd.DataFrame) -> int:
+    """Running steps whose room or outdoor conditions lay outside the performance map."""
+    outside = np.zeros(len(frame), dtype=bool)
+    for i, column in ((1, "temp_in"), (2, "temp_out"), (3, "hum_ratio_in")):
+        axis = pmap.axis(i)
+        values = frame[column].to_numpy()
+        outside |= (values < axis[0] - 1e-9) | (values > axis[-1] + 1e-9)
+    return int(outside.sum())
+
+
+@dataclass(frozen=True)
+class PlantResult:
+    """One plant run: its time series, final state and the parameters that produced it."""
+
+    timeseries: pd.DataFrame
+    """One row per plant step; columns :data:`COLUMNS`; index = step start in seconds.
+    States are at the step start, flows are averages over the step."""
+    dt: float
+    """Plant step. [s]"""
+    final: dict
+    """State after the last step: temperatures [°C], humidity [kg/kg], stored coil energy [J],
+    compressor starts."""
+    house: HouseParams
+    """The house simulated."""
+    heat_pump: HeatPumpParams
+    """The unit simulated."""
+    network: HouseNetwork = field(repr=False)
+    """The house's RC network."""
+    weather_name: str = ""
+    """Name of the weather data."""
+    start: pd.Timestamp | None = None
+    """Local time of the first step."""
+    grid_exits: int = 0
+    """Running steps outside the performance map (clamped to its edge)."""
+
+    @property
+    def hours(self) -> float:
+        """Simulated duration. [h]"""
+        return len(self.timeseries) * self.dt / SECONDS_PER_HOUR
+
+    def energy(self, column: str) -> float:
+        """Time integral of a power column. [kWh]"""
+        return float(self.timeseries[column].sum() * self.dt / JOULES_PER_KWH)
+
+    def energy_balance(self) -> dict[str, float]:
+        """
+        Residuals of the run's energy balances (near machine precision for an honest plant).
+
+        Returns
+        -------
+        dict
+            ``refrigerant`` [J]: condenser rejection minus cooling minus compressor power,
+            integrated, plus the energy left stored in the coils at the end;
+            ``house`` [J]: stored heat change minus the integrated net heat into the air and
+            mass; ``refrigerant_relative`` and ``house_relative`` [-]: the same over the
+            integrated condenser rejection and the integrated gross heat flows.
+        """
+        ts, dt = self.timeseries, self.dt
+        e_cond = ts["power_cond"].sum() * dt
+        e_cool = ts["power_cool"].sum() * dt
+        e_comp = ts["power_comp"].sum() * dt
+        stored = self.final["stored_heat_cond"] - self.final["stored_cold_evap"]
+        refrigerant = e_cond - e_cool - e_comp + stored
+        net = self.network
+        first = ts.iloc[0]
+        stored_house = net.cap_air * (self.final["temp_in"] - first["temp_in"]) + net.cap_mass * (
+            self.final["temp_mass"] - first["temp_mass"]
+        )
+        flows = (ts["power_house"] - ts["power_sens"]).sum() * dt
+        gross = (ts["power_house"].abs() + ts["power_sens"].abs()).sum() * dt
+        house = stored_house - flows
+        return {
+            "refrigerant": float(refrigerant),
+            "refrigerant_relative": float(refrigerant / max(e_cond, 1.0)),
+            "house": float(house),
+            "house_relative": float(house / max(gross, 1.0)),
+        }
+
+    def summary(self) -> dict:
+        """
+        Means and energies of the run.
+
+        Returns
+        -------
+        dict
+            Energies [kWh], mean powers [kW], temperatures [°C], seasonal COP [-], compressor
+            starts and running share [%], plus the period.
+        """
+        ts = self.timeseries
+        e_elec = self.energy("power_elec")
+        e_cool = self.energy("power_cool")
+        return {
+            "weather": self.weather_name,
+            "start": None if self.start is None else self.start.isoformat(),
+            "hours": self.hours,
+            "dt": self.dt,
+            "energy_elec": e_elec,
+            "energy_cool": e_cool,
+            "energy_sens": self.energy("power_sens"),
+            "energy_lat": self.energy("power_lat"),
+            "energy_cond": self.energy("power_cond"),
+            "energy_house": self.energy("power_house"),
+            "power_elec_mean": float(ts["power_elec"].mean() / 1e3),
+            "power_cool_mean": float(ts["power_cool"].mean() / 1e3),
+            "power_cond_mean": float(ts["power_cond"].mean() / 1e3),
+            "power_house_mean": float(ts["power_house"].mean() / 1e3),
+            "temp_in_mean": float(ts["temp_in"].mean()),
+            "temp_in_min": float(ts["temp_in"].min()),
+            "temp_in_max": float(ts["temp_in"].max()),
+            "rel_hum_in_mean": float(ts["rel_hum_in"].mean()),
+            "temp_out_mean": float(ts["temp_out"].mean()),
+            "cop_seasonal": e_cool / e_elec if e_elec > 0 else None,
+            "compressor_starts": int(self.final["compressor_starts"]),
+            "running_pct": float(100.0 * ts["running"].mean()),
+            "grid_exits": self.grid_exits,
+        }
+
+    def to_frame(self) -> pd.DataFrame:
+        """The time series (a copy)."""
+        return self.timeseries.copy()
+
+    def plot(self, ax=None):
+        """
+        Plot temperatures, command and powers against time.
+
+        Parameters
+        ----------
+        ax : sequence of three matplotlib Axes, optional
+            Axes to draw on; new ones are created if omitted.
+
+        Returns
+        -------
+        ndarray of Axes
+        """
+        from hvaclab.report.figures import plot_plant_run
+
+        return plot_plant_run(self, ax=ax)
+
+
+def simulate(
+    commands=0.6,
+    *,
+    house: HouseParams | None = None,
+    heat_pump: HeatPumpParams | None = None,
+    weather=None,
+    dt: float = 10.0,
+    initial: PlantState | None = None,
+) -> PlantResult:
+    """
+    Simulate the plant open loop (a shortcut for ``Plant(...).run(commands)``).
+
+    Parameters
+    ----------
+    commands : float or array-like
+        A constant command, or one per plant step. [-]
+    house, heat_pump, weather, dt, initial
+        As for :class:`Plant`.
+
+    Returns
+    -------
+    PlantResult
+    """
+    plant = Plant(house, heat_pump, weather, dt=dt, initial=initial)
+    return plant.run(commands)
+
+
+def steady_state(
+    speed: float,
+    temp_in: float,
+    temp_out: float,
+    hum_in: float,
+    heat_pump: HeatPumpParams | None = None,
+    pressure: float | None = None,
+) -> dict[str, float]:
+    """
+    The unit's steady operation at fixed conditions, as the dynamic plant reaches it.
+
+    Parameters
+    ----------
+    speed : float
+        Compressor command in [command_min, 1]. [-]
+    temp_in : float
+        Room air temperature. [°C]
+    temp_out : float
+        Outdoor temperature. [°C]
+    hum_in : float
+        Room humidity ratio. [kg/kg]
+    heat_pump : HeatPumpParams, optional
+        The unit.
+    pressure : float, optional
+        Barometric pressure. [Pa]
+
+    Returns
+    -------
+    dict
+        The cycle's quantities (:func:`~hvaclab.plant.heat_pump.solve_cycle`) plus
+        ``power_fans``, ``power_controls`` and ``power_elec`` [W] and ``cop`` [-].
+    """
+    from hvaclab.plant.heat_pump import solve_cycle
+    from hvaclab.psychro import P_STANDARD
+
+    hp = heat_pump or HeatPumpParams()
+    rps = command_to_speed(check_command(speed), hp)
+    if rps <= 0.0:
+        raise CommandError(f"command {speed} switches the unit off; no steady operation")
+    cycle = solve_cycle(hp, rps, temp_in, hum_in, temp_out, pressure or P_STANDARD)
+    out = {name: float(value) for name, value in cycle.items()}
+    out["power_fans"] = float(fan_power(rps, hp))
+    out["power_controls"] = hp.power_controls
+    out["power_elec"] = out["power_comp"] + out["power_fans"] + hp.power_controls
+    out["cop"] = out["power_cool"] / out["power_elec"]
+    out["airflow_fraction"] = float(airflow_fraction(rps, hp))
+    return out

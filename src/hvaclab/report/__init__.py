@@ -1,0 +1,1 @@
+"""Figures and reports: matplotlib figures (``ax=`` in, Axes out); no physics here."""

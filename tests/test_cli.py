@@ -1,0 +1,127 @@
+"""The command line: files written, and bad input as one line ``error: ...`` with status 2."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from hvaclab.cli import EXIT_BAD_INPUT, main
+from hvaclab.plant.plant import COLUMNS
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """One successful 6 h run, shared by the tests that only read its files."""
+    out = tmp_path_factory.mktemp("sim")
+    status = main(["simulate", "--speed", "0.6", "--hours", "6", "--out", str(out)])
+    assert status == 0
+    return out
+
+
+def test_simulate_writes_timeseries_summary_and_figure(finished_run):
+    frame = pd.read_csv(finished_run / "timeseries.csv", index_col="time")
+    assert list(frame.columns) == list(COLUMNS)
+    assert len(frame) == 6 * 3600 // 10
+    summary = json.loads((finished_run / "summary.json").read_text())
+    assert summary["hours"] == pytest.approx(6.0)
+    # The summary's energy is the integral of the written series (to the CSV's 6 digits).
+    energy = frame["power_elec"].sum() * 10.0 / 3.6e6
+    assert summary["energy_elec"] == pytest.approx(energy, rel=1e-5)
+    assert (finished_run / "simulate.png").stat().st_size > 10_000
+
+
+def _snapshot(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+BAD_INPUTS = {
+    "command above 1": ["--speed", "1.5"],
+    "command not a number": ["--speed", "fast"],
+    "negative command": ["--speed", "-0.2"],
+    "no command": [],
+    "two commands": ["--speed", "0.5", "--speed-profile", "x.csv"],
+    "missing weather file": ["--speed", "0.5", "--weather", "no/such/file.epw"],
+    "unknown weather name": ["--speed", "0.5", "--weather", "atlantis"],
+    "bad start date": ["--speed", "0.5", "--start", "13-45"],
+    "zero hours": ["--speed", "0.5", "--hours", "0"],
+    "too many hours": ["--speed", "0.5", "--hours", "100"],
+    "zero time step": ["--speed", "0.5", "--dt", "0"],
+    "time step not a number": ["--speed", "0.5", "--dt", "abc"],
+    "unknown option": ["--speed", "0.5", "--colour", "red"],
+    "missing profile": ["--speed-profile", "no-such-profile.csv"],
+}
+
+
+@pytest.mark.parametrize("args", BAD_INPUTS.values(), ids=BAD_INPUTS.keys())
+def test_bad_input_is_one_error_line_status_2_and_leaves_results_intact(
+    args, finished_run, tmp_path, capsys
+):
+    out = tmp_path / "out"
+    shutil.copytree(finished_run, out)
+    before = _snapshot(out)
+    capsys.readouterr()
+    status = main(["simulate", *args, "--out", str(out)])
+    captured = capsys.readouterr()
+    assert status == EXIT_BAD_INPUT
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert "Traceback" not in captured.err + captured.out
+    assert _snapshot(out) == before
+
+
+BAD_PROFILES = {
+    "no command column": "time,speed\n0,0.5\n",
+    "command out of range": "time,command\n0,0.5\n600,1.4\n",
+    "time not increasing": "time,command\n0,0.5\n600,0.6\n300,0.7\n",
+    "not starting at zero": "time,command\n60,0.5\n",
+    "not a number": "time,command\n0,abc\n",
+    "empty": "",
+}
+
+
+@pytest.mark.parametrize("text", BAD_PROFILES.values(), ids=BAD_PROFILES.keys())
+def test_bad_speed_profile_is_one_error_line(text, tmp_path, capsys):
+    profile = tmp_path / "profile.csv"
+    profile.write_text(text)
+    status = main(["simulate", "--speed-profile", str(profile), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == EXIT_BAD_INPUT
+    assert len(err) == 1 and err[0].startswith("error: ") and "profile" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_weather_file_contents_are_one_error_line(tmp_path, capsys):
+    bad = tmp_path / "garbage.epw"
+    bad.write_text("this is not a weather file\n1,2,3\n")
+    status = main(["simulate", "--speed", "0.5", "--weather", str(bad), "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == EXIT_BAD_INPUT
+    assert len(err) == 1 and "garbage.epw" in err[0]
+
+
+def test_speed_profile_is_held_between_rows(tmp_path):
+    profile = tmp_path / "profile.csv"
+    profile.write_text("time,command\n0,0.0\n3600,1.0\n7200,0.4\n")
+    out = tmp_path / "o"
+    assert (
+        main(["simulate", "--speed-profile", str(profile), "--hours", "3", "--out", str(out)]) == 0
+    )
+    frame = pd.read_csv(out / "timeseries.csv", index_col="time")
+    assert set(frame.loc[: 3600 - 10, "command"]) == {0.0}
+    assert set(frame.loc[3600 : 7200 - 10, "command"]) == {1.0}
+    assert set(frame.loc[7200:, "command"]) == {0.4}
+
+
+def test_console_script_runs_as_installed(tmp_path):
+    # The real entry point, in a new process: the error path prints no traceback.
+    exe = shutil.which("hvaclab")
+    cmd = [exe] if exe else [sys.executable, "-m", "hvaclab.cli"]
+    done = subprocess.run([*cmd, "simulate", "--speed", "7"], capture_output=True, text=True)
+    assert done.returncode == EXIT_BAD_INPUT
+    assert done.stderr.strip() == "error: compressor command 7.0 is outside [0, 1]"
+    assert subprocess.run([*cmd, "--version"], capture_output=True, text=True).returncode == 0
