@@ -31,3 +31,11 @@ class CommandError(HvaclabError, ValueError):
 
 class SolverError(HvaclabError, RuntimeError):
     """An optimisation or equation solve did not converge."""
+
+
+class DataError(HvaclabError, ValueError):
+    """Data given to an estimator cannot be used (NaN, too few samples, no excitation)."""
+
+
+class ModelFileError(HvaclabError, ValueError):
+    """A saved model file is malformed, of an unknown schema, or inconsistent."""
