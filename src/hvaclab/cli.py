@@ -124,6 +124,62 @@ def simulate(
     _print_summary(summary, out_dir)
 
 
+@app.command()
+def validate(
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+):
+    """The plant's steady states beside ASHPC's balance of powers (the study's Table 1)."""
+    import pandas as pd
+
+    from hvaclab import io
+    from hvaclab.report.figures import plot_validation, save_figure
+    from hvaclab.sizing.validation import COMPARED, sweep_outdoor, validation_table
+
+    out_dir = _out_dir(out, "validate")
+    t0 = time.perf_counter()
+    rows = validation_table()
+    sweep = sweep_outdoor()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    flat = []
+    for row in rows:
+        record = {k: row[k] for k in ("temp_out", "temp_in", "speed", "rel_hum")}
+        for model in ("ashpc", "plant"):
+            for key, value in row[model].items():
+                record[f"{model}_{key}"] = value
+        for key in COMPARED:
+            record[f"error_pct_{key}"] = row["error_pct"][key]
+        record["warning"] = row["warning"] or ""
+        flat.append(record)
+    io.write_frame_csv(out_dir / "validation.csv", pd.DataFrame(flat).set_index("temp_out"))
+    io.write_json(out_dir / "validation.json", {"points": rows})
+    tmp = out_dir / ".validation.tmp.png"
+    save_figure(plot_validation(sweep), tmp)
+    tmp.replace(out_dir / "validation.png")
+    wall = time.perf_counter() - t0
+
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text("hvaclab validate: ASHPC / plant [kW], plant vs ASHPC [%]"))
+    for name in ("T_out °C", "u", "cooling", "compressor", "condenser"):
+        table.add_column(Text(name), justify="right")
+    for row in rows:
+        a, p, e = row["ashpc"], row["plant"], row["error_pct"]
+        cells = [f"{row['temp_out']:g}", f"{row['speed']:g}" + (" *" if row["warning"] else "")]
+        cells += [
+            f"{a[k] / 1e3:.2f} / {p[k] / 1e3:.2f} {e[k]:+.1f}%"
+            for k in ("power_cool", "power_comp", "power_cond")
+        ]
+        table.add_row(*(Text(c) for c in cells))
+    console = _console()
+    console.print(table)
+    if any(row["warning"] for row in rows):
+        console.print(Text("* ASHPC extrapolates: the balance lies outside the map's envelope"))
+    console.print(
+        Text(f"wrote {out_dir}/validation.csv, validation.json, validation.png in {wall:.2f} s")
+    )
+
+
 def _print_summary(summary: dict, out_dir: Path) -> None:
     from rich.table import Table
     from rich.text import Text

@@ -221,6 +221,32 @@ def fan_power(speed, params: HeatPumpParams):
     return result if result.ndim else float(result)
 
 
+def physical_compressor(params: HeatPumpParams):
+    """
+    The physically based compressor of :mod:`hvaclab.plant.compressor` as a cycle component.
+
+    Parameters
+    ----------
+    params : HeatPumpParams
+        Displacement and efficiency parameters.
+
+    Returns
+    -------
+    callable
+        ``f(speed [rps], temp_evap [°C], temp_cond [°C], props) -> (mass_flow [kg/s],
+        power [W])``, vectorised.
+    """
+
+    def model(speed, temp_evap, temp_cond, props):
+        ratio = props.pressure_sat(temp_cond) / props.pressure_sat(temp_evap)
+        h_suc = props.enthalpy_suction(temp_evap)
+        flow = compressor.mass_flow(speed, props.density_suction(temp_evap), ratio, params)
+        work = props.enthalpy_discharge_isentropic(temp_evap, temp_cond) - h_suc
+        return flow, compressor.electric_power(flow, work, speed, ratio, params)
+
+    return model
+
+
 #: Humidity ratio assumed for the outdoor air crossing the condenser (its effect on the dry
 #: coil is below 0.2 %). [kg/kg]
 _HUM_RATIO_CONDENSER = 0.010
@@ -234,6 +260,7 @@ def solve_cycle(
     temp_out,
     pressure: float = P_STANDARD,
     *,
+    compressor=None,
     tol: float = 1e-8,
     max_iter: int = 60,
 ) -> dict[str, np.ndarray]:
@@ -254,6 +281,11 @@ def solve_cycle(
         Outdoor air temperature entering the outdoor coil. [°C]
     pressure : float, default 101325
         Barometric pressure at the site. [Pa]
+    compressor : callable, optional
+        ``compressor(speed, temp_evap, temp_cond, props) -> (mass_flow [kg/s], power [W])``
+        on arrays; ``props`` is the :class:`~hvaclab.plant.refrigerant.CycleProperties`. The
+        default is the physical compressor of :mod:`hvaclab.plant.compressor`
+        (:func:`physical_compressor`); :mod:`hvaclab.sizing` passes a manufacturer map.
     tol : float
         Convergence tolerance on both saturation temperatures. [K]
     max_iter : int
@@ -300,13 +332,12 @@ def solve_cycle(
     ua_out = params.ua_cond * flow_fraction**heat_exchanger.UA_FLOW_EXPONENT
     temp_cond_max = props.temp_cond_max
 
+    compressor_model = compressor if compressor is not None else physical_compressor(params)
+
     def refrigerant_side(te, tc):
         ratio = props.pressure_sat(tc) / props.pressure_sat(te)
-        h_suc = props.enthalpy_suction(te)
-        flow = compressor.mass_flow(speed, props.density_suction(te), ratio, params)
-        work = props.enthalpy_discharge_isentropic(te, tc) - h_suc
-        power = compressor.electric_power(flow, work, speed, ratio, params)
-        q_evap = flow * (h_suc - props.enthalpy_liquid(tc))
+        flow, power = compressor_model(speed, te, tc, props)
+        q_evap = flow * (props.enthalpy_suction(te) - props.enthalpy_liquid(tc))
         return q_evap, power, flow, ratio
 
     def residuals(te, tc):

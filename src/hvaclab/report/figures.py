@@ -73,3 +73,50 @@ def save_figure(axes, path) -> None:
     fig = np.atleast_1d(axes)[0].figure
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_validation(sweep: dict, ax=None):
+    """
+    Cooling, compressor and condenser power of ASHPC and the plant across outdoor temperature.
+
+    Parameters
+    ----------
+    sweep : dict
+        From :func:`hvaclab.sizing.validation.sweep_outdoor`.
+    ax : sequence of three Axes, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    if ax is None:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+    axes = np.atleast_1d(ax)
+    temps = sweep["temps_out"]
+    titles = {
+        "power_cool": "cooling (evaporator)",
+        "power_comp": "compressor input",
+        "power_cond": "condenser rejection",
+    }
+    colours = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
+    for a, (key, title) in zip(axes, titles.items(), strict=False):
+        for colour, (speed, models) in zip(colours, sweep["speeds"].items(), strict=False):
+            a.plot(temps, models["plant"][key] / 1e3, color=colour, label=f"plant, u = {speed:g}")
+            a.plot(
+                temps,
+                models["ashpc"][key] / 1e3,
+                color=colour,
+                ls="--",
+                label=f"ASHPC, u = {speed:g}",
+            )
+        a.set_title(title, fontsize="medium")
+        a.set_xlabel("outdoor temperature [°C]")
+        a.set_ylabel("power [kW]")
+        a.grid(alpha=0.3)
+    axes[0].legend(fontsize="small")
+    return axes

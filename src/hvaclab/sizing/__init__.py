@@ -1,0 +1,18 @@
+"""
+Steady-state sizing (ASHPC): the balance of powers on a manufacturer compressor map, and the
+validation of the dynamic plant against it.
+"""
+
+from hvaclab.sizing.ashpc import ashpc_point, map_compressor
+from hvaclab.sizing.compressor_map import CompressorMap, default_compressor_map
+from hvaclab.sizing.validation import DEFAULT_POINTS, sweep_outdoor, validation_table
+
+__all__ = [
+    "DEFAULT_POINTS",
+    "CompressorMap",
+    "ashpc_point",
+    "default_compressor_map",
+    "map_compressor",
+    "sweep_outdoor",
+    "validation_table",
+]
