@@ -97,6 +97,11 @@ class HeatPumpParams:
     """Time constant of the outdoor coil's heat rejection. [s]"""
     min_off_time: float = 180.0
     """Anti-short-cycle delay: a stopped compressor restarts no sooner than this. [s]"""
+    temp_cond_min: float = 25.0
+    """Head-pressure control: the outdoor fan slows to keep condensing at least this warm. [°C]"""
+    pressure_ratio_min: float = 1.5
+    """Head-pressure control: the smallest pressure ratio the unit runs at (the expansion
+    valve needs a pressure difference; rotary compressors a minimum lift). [-]"""
 
     def __post_init__(self):
         if self.refrigerant not in REFRIGERANTS:
@@ -132,6 +137,8 @@ class HeatPumpParams:
             "tau_evap": (1.0, 3600.0),
             "tau_cond": (1.0, 3600.0),
             "min_off_time": (0.0, 3600.0),
+            "temp_cond_min": (0.0, 50.0),
+            "pressure_ratio_min": (1.0, 4.0),
         }
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
@@ -157,9 +164,9 @@ def command_to_speed(command, params: HeatPumpParams):
     Parameters
     ----------
     command : float or array
-        Normalised speed command in [0, 1]; 1 is ``speed_max``. [-]
+        Normalised speed command in [0, 1]. [-]
     params : HeatPumpParams
-        Uses ``command_min`` and ``speed_max``.
+        Uses ``command_min``, ``speed_min`` and ``speed_max``.
 
     Returns
     -------
@@ -168,14 +175,46 @@ def command_to_speed(command, params: HeatPumpParams):
 
     Notes
     -----
-    The feasible set is {0} U [command_min, 1]. A command in (0, command_min) is rounded to
-    the nearer feasible state: below half of ``command_min`` the unit stays off, above it runs
-    at minimum speed. A controller that wants less than minimum capacity must cycle.
+    The feasible set is {0} U [command_min, 1], mapped linearly onto
+    [speed_min, speed_max]: the study's 0.23 is its minimum speed of 30 rps and 1 its maximum
+    of 120 rps (0.23 x 120 would be 27.6 rps, below the compressor's minimum). A command in
+    (0, command_min) is rounded to the nearer feasible state: below half of ``command_min`` the
+    unit stays off, above it runs at minimum speed. A controller that wants less than minimum
+    capacity must cycle.
     """
     u = np.asarray(command, dtype=float)
     running = u >= _OFF_FRACTION_OF_MIN * params.command_min
-    speed = np.where(running, np.maximum(u, params.command_min) * params.speed_max, 0.0)
+    speed = np.where(
+        running,
+        params.speed_min + _speed_per_command(params) * np.maximum(u - params.command_min, 0.0),
+        0.0,
+    )
     return speed if speed.ndim else float(speed)
+
+
+def _speed_per_command(params: HeatPumpParams) -> float:
+    return (params.speed_max - params.speed_min) / (1.0 - params.command_min)
+
+
+def speed_to_command(speed, params: HeatPumpParams):
+    """
+    The command that asks for a speed (inverse of :func:`command_to_speed`; 0 for off).
+
+    Parameters
+    ----------
+    speed : float or array
+        Compressor speed; 0 means off. [rps]
+    params : HeatPumpParams
+
+    Returns
+    -------
+    float or array
+        Command in {0} U [command_min, 1]. [-]
+    """
+    n = np.asarray(speed, dtype=float)
+    u = params.command_min + (n - params.speed_min) / _speed_per_command(params)
+    result = np.where(n > 0.0, u, 0.0)
+    return result if result.ndim else float(result)
 
 
 def airflow_fraction(speed, params: HeatPumpParams):
@@ -198,7 +237,7 @@ def airflow_fraction(speed, params: HeatPumpParams):
     return params.airflow_min_fraction + (1.0 - params.airflow_min_fraction) * x
 
 
-def fan_power(speed, params: HeatPumpParams):
+def fan_power(speed, params: HeatPumpParams, fan_out_fraction=1.0):
     """
     Electrical power of the indoor and outdoor fans (zero when the compressor is off).
 
@@ -208,6 +247,8 @@ def fan_power(speed, params: HeatPumpParams):
         Compressor speed; 0 means off. [rps]
     params : HeatPumpParams
         Fan nominal powers and the air-flow schedule.
+    fan_out_fraction : float or array, default 1
+        Outdoor fan flow relative to its schedule (below 1 under head-pressure control). [-]
 
     Returns
     -------
@@ -216,7 +257,8 @@ def fan_power(speed, params: HeatPumpParams):
     """
     speed = np.asarray(speed, dtype=float)
     fraction = airflow_fraction(np.maximum(speed, params.speed_min), params)
-    power = (params.power_fan_in + params.power_fan_out) * fraction**3
+    outdoor = fraction * np.asarray(fan_out_fraction, dtype=float)
+    power = params.power_fan_in * fraction**3 + params.power_fan_out * outdoor**3
     result = np.where(speed > 0.0, power, 0.0)
     return result if result.ndim else float(result)
 
@@ -334,54 +376,70 @@ def solve_cycle(
 
     compressor_model = compressor if compressor is not None else physical_compressor(params)
 
-    def refrigerant_side(te, tc):
-        ratio = props.pressure_sat(tc) / props.pressure_sat(te)
-        flow, power = compressor_model(speed, te, tc, props)
-        q_evap = flow * (props.enthalpy_suction(te) - props.enthalpy_liquid(tc))
-        return q_evap, power, flow, ratio
-
-    def residuals(te, tc):
-        q_evap, power, _, _ = refrigerant_side(te, tc)
-        sens, lat, _ = heat_exchanger.evaporator_heat(te, temp_in, hum_in, ua_in, air_in, pressure)
-        rej = heat_exchanger.condenser_heat(tc, temp_out, ua_out, air_out)
+    def residuals(te, tc, fan_out, index):
+        q_evap, power, _, _ = refrigerant_side_at(te, tc, index)
+        sens, lat, _ = heat_exchanger.evaporator_heat(
+            te, temp_in[index], hum_in[index], ua_in[index], air_in[index], pressure
+        )
+        ua = ua_out[index] * fan_out**heat_exchanger.UA_FLOW_EXPONENT
+        rej = heat_exchanger.condenser_heat(tc, temp_out[index], ua, air_out[index] * fan_out)
         scale = 1e-3  # work in kW so the Jacobian is well scaled
         return (q_evap - sens - lat) * scale, (q_evap + power - rej) * scale
 
-    te = temp_in - 15.0
-    tc = np.minimum(temp_out + 12.0, temp_cond_max - 1.0)
-    h = 1e-4
-    converged = np.zeros(te.shape, dtype=bool)
-    for _ in range(max_iter):
-        r1, r2 = residuals(te, tc)
-        a1, a2 = residuals(te + h, tc)
-        b1, b2 = residuals(te - h, tc)
-        c1, c2 = residuals(te, tc + h)
-        d1, d2 = residuals(te, tc - h)
-        j11, j21 = (a1 - b1) / (2 * h), (a2 - b2) / (2 * h)
-        j12, j22 = (c1 - d1) / (2 * h), (c2 - d2) / (2 * h)
-        det = j11 * j22 - j12 * j21
-        dte = -(j22 * r1 - j12 * r2) / det
-        dtc = -(-j21 * r1 + j11 * r2) / det
-        dte = np.clip(np.nan_to_num(dte), -4.0, 4.0)
-        dtc = np.clip(np.nan_to_num(dtc), -4.0, 4.0)
-        te = np.clip(te + dte, temp_in - 45.0, temp_in - 0.05)
-        tc = np.clip(tc + dtc, temp_out + 0.05, temp_cond_max)
-        converged = (np.abs(dte) < tol) & (np.abs(dtc) < tol)
-        if converged.all():
-            break
-    r1, r2 = residuals(te, tc)
-    ok = converged & (np.abs(r1) < 1e-6) & (np.abs(r2) < 1e-6) & (tc < temp_cond_max)
+    def refrigerant_side_at(te, tc, index):
+        ratio = props.pressure_sat(tc) / props.pressure_sat(te)
+        flow, power = compressor_model(speed[index], te, tc, props)
+        q_evap = flow * (props.enthalpy_suction(te) - props.enthalpy_liquid(tc))
+        return q_evap, power, flow, ratio
+
+    everywhere = np.arange(speed.size)
+    # Pass 1: outdoor fan at its scheduled flow; unknowns (T_e, T_c).
+    te, tc, ok = _newton2(
+        lambda x, y, idx: residuals(x, y, 1.0, everywhere[idx]),
+        temp_in - 15.0,
+        np.maximum(np.minimum(temp_out + 12.0, temp_cond_max - 1.0), params.temp_cond_min),
+        (temp_in - 45.0, temp_in - 0.05),
+        (temp_out + 0.05, np.full_like(temp_out, temp_cond_max)),
+        tol,
+        max_iter,
+    )
+    ok &= tc < temp_cond_max
+    fan_out = np.ones_like(te)
+
+    def head_pressure_floor(te):
+        # Low-ambient control holds the condensing temperature at least at temp_cond_min and
+        # the pressure ratio at least at pressure_ratio_min.
+        floor = props.temp_sat(params.pressure_ratio_min * props.pressure_sat(te))
+        return np.maximum(floor, params.temp_cond_min)
+
+    # Pass 2, head-pressure control: where the condensing temperature would fall below its
+    # floor (cool outdoor air), the outdoor fan slows to hold it there; unknowns
+    # (T_e, outdoor fan fraction).
+    low = (~ok) | (tc < head_pressure_floor(te) - 1e-9)
+    if low.any():
+        idx = np.flatnonzero(low)
+        te2, fan2, ok2 = _newton2(
+            lambda x, y, sub: residuals(x, head_pressure_floor(x), y, idx[sub]),
+            np.where(ok[idx], te[idx], temp_in[idx] - 15.0),  # pass 1 is a good start
+            np.full(idx.size, 0.8),
+            (temp_in[idx] - 45.0, temp_in[idx] - 0.05),
+            (np.full(idx.size, 1e-3), np.full(idx.size, 1.0)),
+            tol,
+            max_iter,
+            step_limit=(4.0, 0.2),
+        )
+        te[idx], tc[idx], fan_out[idx] = te2, head_pressure_floor(te2), fan2
+        ok[idx] = ok2
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
         raise SolverError(
             f"refrigerant cycle has no steady state at speed {speed[i]:.1f} rps, "
             f"indoor {temp_in[i]:.1f} °C / {1000 * hum_in[i]:.1f} g/kg, outdoor "
             f"{temp_out[i]:.1f} °C (iteration ended at evaporating {te[i]:.1f} °C, condensing "
-            f"{tc[i]:.1f} °C; "
-            f"table limit {temp_cond_max:.1f} °C)"
+            f"{tc[i]:.1f} °C; table limit {temp_cond_max:.1f} °C)"
         )
 
-    q_evap, power, flow, ratio = refrigerant_side(te, tc)
+    q_evap, power, flow, ratio = refrigerant_side_at(te, tc, everywhere)
     sens, lat, cond = heat_exchanger.evaporator_heat(te, temp_in, hum_in, ua_in, air_in, pressure)
     # Report the refrigerant-side duty split in the air side's proportions so that
     # power_cool = sens + lat and power_cond = power_cool + power_comp hold exactly.
@@ -397,5 +455,42 @@ def solve_cycle(
         "power_cool": q_evap,
         "power_cond": q_evap + power,
         "cond_rate": cond * (q_evap / (sens + lat)),
+        "fan_out_fraction": fan_out,
     }
     return {name: value.reshape(shape) for name, value in out.items()}
+
+
+def _newton2(residuals, x, y, x_bounds, y_bounds, tol, max_iter, step_limit=(4.0, 4.0)):
+    """
+    Damped Newton iteration on two equations in two unknowns, vectorised over points.
+
+    ``residuals(x, y, index)`` returns the two residual arrays at the points ``index``. The
+    Jacobian comes from central differences; steps are clipped to ``step_limit`` and iterates
+    to the bounds. Returns ``x, y, converged`` (residuals below 1e-6 kW and steps below tol).
+    """
+    x, y = x.copy(), y.copy()
+    index = np.arange(x.size)
+    h = 1e-4 * np.array([1.0, step_limit[1] / step_limit[0]])
+    converged = np.zeros(x.size, dtype=bool)
+    for _ in range(max_iter):
+        r1, r2 = residuals(x, y, index)
+        a1, a2 = residuals(x + h[0], y, index)
+        b1, b2 = residuals(x - h[0], y, index)
+        c1, c2 = residuals(x, y + h[1], index)
+        d1, d2 = residuals(x, y - h[1], index)
+        j11, j21 = (a1 - b1) / (2 * h[0]), (a2 - b2) / (2 * h[0])
+        j12, j22 = (c1 - d1) / (2 * h[1]), (c2 - d2) / (2 * h[1])
+        det = j11 * j22 - j12 * j21
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dx = -(j22 * r1 - j12 * r2) / det
+            dy = -(-j21 * r1 + j11 * r2) / det
+        dx = np.clip(np.nan_to_num(dx), -step_limit[0], step_limit[0])
+        dy = np.clip(np.nan_to_num(dy), -step_limit[1], step_limit[1])
+        x = np.clip(x + dx, *x_bounds)
+        y = np.clip(y + dy, *y_bounds)
+        converged = (np.abs(dx) < tol) & (np.abs(dy) < tol)
+        if converged.all():
+            break
+    r1, r2 = residuals(x, y, index)
+    ok = converged & (np.abs(r1) < 1e-6) & (np.abs(r2) < 1e-6)
+    return x, y, ok

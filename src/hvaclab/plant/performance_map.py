@@ -25,7 +25,7 @@ from importlib import metadata
 import numpy as np
 
 from hvaclab.plant.heat_pump import HeatPumpParams, solve_cycle
-from hvaclab.plant.refrigerant import cache_dir
+from hvaclab.plant.refrigerant import cache_dir, source_digest
 from hvaclab.psychro import P_STANDARD, hum_ratio_sat
 
 #: Map axes: (first value, step, number of points).
@@ -41,13 +41,23 @@ QUANTITIES = (
     "power_lat",
     "cond_rate",
     "power_comp",
+    "fan_out_fraction",
     "temp_evap",
     "temp_cond",
     "mass_flow",
 )
 #: How many of QUANTITIES the time loop interpolates (the rest are derived after the loop).
-N_LOOP_QUANTITIES = 4
+N_LOOP_QUANTITIES = 5
 _SPEED_POINTS = 10
+#: Modules whose code determines the map's numbers (their source is part of the cache key).
+_PHYSICS_SOURCES = (
+    "psychro.py",
+    "plant/refrigerant.py",
+    "plant/compressor.py",
+    "plant/heat_exchanger.py",
+    "plant/heat_pump.py",
+    "plant/performance_map.py",
+)
 _SCHEMA = 1
 
 
@@ -120,7 +130,8 @@ class PerformanceMap:
     def loop_interpolator(self):
         """
         A scalar interpolator for time loops: ``f(speed, temp_in, temp_out, hum_in)`` returns
-        ``(power_sens, power_lat, cond_rate, power_comp)`` as floats (clamped to the grid).
+        ``(power_sens, power_lat, cond_rate, power_comp, fan_out_fraction)`` as floats
+        (clamped to the grid).
 
         Pure Python on a flat list of tuples: about 6 us a call, against about 60 us for a
         numpy or scipy call on a single point.
@@ -147,7 +158,7 @@ class PerformanceMap:
             f3 -= i3
             base = i0 * s0 + i1 * s1 + i2 * s2 + i3
             g3 = 1.0 - f3
-            a = b = c = d = 0.0
+            a = b = c = d = e = 0.0
             for off0, w0 in ((0, 1.0 - f0), (s0, f0)):
                 for off1, w1 in ((0, 1.0 - f1), (s1, f1)):
                     w01 = w0 * w1
@@ -160,7 +171,8 @@ class PerformanceMap:
                         b += wp * p[1] + wq * q[1]
                         c += wp * p[2] + wq * q[2]
                         d += wp * p[3] + wq * q[3]
-            return a, b, c, d
+                        e += wp * p[4] + wq * q[4]
+            return a, b, c, d, e
 
         return interp
 
@@ -194,6 +206,7 @@ def _cache_key(params: HeatPumpParams, pressure: float) -> str:
         "quantities": QUANTITIES,
         "schema": _SCHEMA,
         "coolprop": coolprop,
+        "code": source_digest(*_PHYSICS_SOURCES),
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:20]
 

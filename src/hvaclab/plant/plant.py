@@ -33,7 +33,13 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.errors import CommandError, ConfigError
-from hvaclab.plant.heat_pump import HeatPumpParams, airflow_fraction, command_to_speed, fan_power
+from hvaclab.plant.heat_pump import (
+    HeatPumpParams,
+    airflow_fraction,
+    command_to_speed,
+    fan_power,
+    speed_to_command,
+)
 from hvaclab.plant.house import HouseNetwork, HouseParams, house_network, solar_gains
 from hvaclab.plant.performance_map import PerformanceMap, performance_map
 from hvaclab.psychro import rel_hum
@@ -128,7 +134,8 @@ def check_commands(commands) -> np.ndarray:
     try:
         values = np.asarray(commands, dtype=float).ravel()
     except (TypeError, ValueError):
-        raise CommandError("compressor commands must be numbers in [0, 1]") from None
+        shown = repr(commands) if len(repr(commands)) < 60 else type(commands).__name__
+        raise CommandError(f"compressor commands must be numbers in [0, 1], got {shown}") from None
     bad = ~((values >= 0.0) & (values <= 1.0))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -275,6 +282,7 @@ class Plant:
                 "cond_rate",
                 "power_cond",
                 "power_comp",
+                "fan_out_fraction",
             )
         }
         self._last_power_elec = self.heat_pump.power_controls
@@ -310,7 +318,7 @@ class Plant:
             "hum_ratio_in": self._x[2],
             "temp_out": self._temp_out[k],
             "power_elec": self._last_power_elec,
-            "speed": self._speed / self.heat_pump.speed_max,
+            "speed": float(speed_to_command(self._speed, self.heat_pump)),
             "running": self._speed > 0.0,
         }
 
@@ -369,9 +377,8 @@ class Plant:
         """The time loop: pure-Python floats throughout (no numpy scalars in the loop)."""
         hp = self.heat_pump
         dt = self.dt
-        speed_min, speed_max = hp.speed_min, hp.speed_max
+        speed_min = hp.speed_min
         ramp = hp.speed_ramp * dt
-        off_below = 0.5 * hp.command_min
         min_off = hp.min_off_time
         tau_e, tau_c = hp.tau_evap, hp.tau_cond
         a_e, a_c = math.exp(-dt / tau_e), math.exp(-dt / tau_c)
@@ -388,41 +395,30 @@ class Plant:
         temp_out, hum_out = self._temp_out, self._hum_out
         interp = self._interp
         log = self._log
-        (
-            log_u,
-            log_n,
-            log_ta,
-            log_tm,
-            log_w,
-            log_qs,
-            log_ql,
-            log_mc,
-            log_qc,
-            log_pc,
-        ) = (
-            log[name]
-            for name in (
-                "command",
-                "speed_rps",
-                "temp_in",
-                "temp_mass",
-                "hum_ratio_in",
-                "power_sens",
-                "power_lat",
-                "cond_rate",
-                "power_cond",
-                "power_comp",
-            )
+        names = (
+            "command",
+            "speed_rps",
+            "temp_in",
+            "temp_mass",
+            "hum_ratio_in",
+            "power_sens",
+            "power_lat",
+            "cond_rate",
+            "power_cond",
+            "power_comp",
+            "fan_out_fraction",
         )
+        log_u, log_n, log_ta, log_tm, log_w, log_qs, log_ql, log_mc, log_qc, log_pc, log_fan = (
+            log[name] for name in names
+        )
+        targets = np.atleast_1d(command_to_speed(np.asarray(commands, dtype=float), hp)).tolist()
         ta, tm, w = self._x
         speed = self._speed
         qs, ql, mc, qc = self._lags
         last_stop, starts = self._last_stop, self._starts
         k = self.k
-        for u in commands:
+        for u, target in zip(commands, targets, strict=True):
             t = k * dt
-            # Inline copy of heat_pump.command_to_speed (a call per step would cost 1 us).
-            target = max(u, hp.command_min) * speed_max if u >= off_below else 0.0
             if speed > 0.0:
                 if target == 0.0:
                     # Stop: pressure equalisation spends the evaporator's stored cold against
@@ -444,10 +440,10 @@ class Plant:
                 starts += 1
             o = temp_out[k]
             if speed > 0.0:
-                ss_s, ss_l, ss_m, pc = interp(speed, ta, o, w)
+                ss_s, ss_l, ss_m, pc, fan = interp(speed, ta, o, w)
                 ss_c = ss_s + ss_l + pc
             else:
-                ss_s = ss_l = ss_m = ss_c = pc = 0.0
+                ss_s = ss_l = ss_m = ss_c = pc = fan = 0.0
             # First-order lags, exact for a held input; the step averages close the energy.
             ns = ss_s + (qs - ss_s) * a_e
             nl = ss_l + (ql - ss_l) * a_e
@@ -468,6 +464,7 @@ class Plant:
             log_mc[k] = mean_m
             log_qc[k] = mean_c
             log_pc[k] = pc
+            log_fan[k] = fan
             # House (exact ZOH) and moisture.
             ta, tm = (
                 ad00 * ta + ad01 * tm + forced_a[k] - bd_air_a * mean_s,
@@ -482,7 +479,7 @@ class Plant:
         self._last_stop, self._starts = last_stop, starts
         self.k = k
         if k > 0:
-            fans = float(fan_power(log_n[k - 1], hp))
+            fans = float(fan_power(log_n[k - 1], hp, log_fan[k - 1]))
             self._last_power_elec = log_pc[k - 1] + fans + hp.power_controls
 
     # -- results --------------------------------------------------------------------------
@@ -522,7 +519,7 @@ class Plant:
         # gains (h_win / (9.1 A_t)) straight back out through the glazing.
         gains = b["phi"][2] + b["phi"][3] + b["phi"][4]
         power_house = envelope + gains
-        power_fans = fan_power(speed_rps, hp)
+        power_fans = fan_power(speed_rps, hp, log["fan_out_fraction"])
         power_controls = np.full(n, hp.power_controls)
         power_elec = log["power_comp"] + power_fans + power_controls
         power_cool = log["power_sens"] + log["power_lat"]
@@ -540,7 +537,7 @@ class Plant:
         frame = pd.DataFrame(
             {
                 "command": log["command"],
-                "speed": speed_rps / hp.speed_max,
+                "speed": speed_to_command(speed_rps, hp),
                 "speed_rps": speed_rps,
                 "running": running.astype(int),
                 "temp_in": log["temp_in"],

@@ -1,15 +1,19 @@
 r"""
 Refrigerant properties along the vapour-compression cycle, from CoolProp.
 
-CoolProp's high-level ``PropsSI`` costs 55-160 us a call, far too slow for a time loop. We use
-its low-level ``AbstractState`` on the bicubic tabular backend (``BICUBIC&HEOS``: about 0.5 us a
-call, error below 1e-7 against the full Helmholtz equation of state) and call it only here, to
-fill one-dimensional tables along the saturation lines and one two-dimensional table of the
-isentropic discharge enthalpy. Everything downstream (the cycle solver, the performance map)
-evaluates smooth splines of those tables on numpy arrays.
+CoolProp's high-level ``PropsSI`` costs 55-160 us a call, far too slow for a time loop. We call
+CoolProp only here, through its low-level ``AbstractState`` with the full Helmholtz equation of
+state (``HEOS``), to fill one-dimensional tables along the saturation lines (0.5 K apart) and
+one two-dimensional table of the isentropic discharge enthalpy: about 17 000 states, 1-2 s,
+once per fluid, superheat and subcooling, then stored on disk (:func:`cache_dir`). Everything
+downstream (the cycle solver, the performance map) evaluates cubic splines of those tables on
+numpy arrays, so after the first run CoolProp is not even imported.
 
-CoolProp builds its tabular data the first time a fluid is used (about 5 s and 15 MB per
-fluid, stored under ``~/.CoolProp``); later processes load them in about 0.3 s.
+Why not CoolProp's tabular backends (``BICUBIC&HEOS``, 0.5 us a call)? Their tables are fast
+and accurate away from saturation, but states within a few kelvin of it come out wrong (a
+suction density 25 times too high at 1 K superheat, a liquid enthalpy 66 % off at 0.5 K
+subcooling: found by hvaclab's tests against ``PropsSI``). A cycle lives next to saturation,
+and the tables here are built once, so the exact equation of state costs nothing that matters.
 
 References
 ----------
@@ -44,7 +48,7 @@ TEMP_EVAP_RANGE = (-30.0, 30.0)
 TEMP_COND_RANGE = (0.0, 68.0)
 #: Table spacing. [K]
 TABLE_STEP = 0.5
-_TABLE_SCHEMA = 1
+_TABLE_SCHEMA = 2
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,7 @@ class CycleProperties:
     temp_cond_max: float
     """Highest condensing temperature in the tables (3 K below critical at most). [°C]"""
     _p_sat: CubicSpline
+    _t_sat: CubicSpline
     _h_suction: CubicSpline
     _rho_suction: CubicSpline
     _h_liquid: CubicSpline
@@ -75,6 +80,10 @@ class CycleProperties:
     def pressure_sat(self, temp_sat):
         """Saturation pressure at a saturation temperature [°C]; returns [Pa]."""
         return np.exp(self._p_sat(temp_sat))
+
+    def temp_sat(self, pressure):
+        """Saturation (dew) temperature [°C] at a pressure [Pa]."""
+        return self._t_sat(np.log(pressure))
 
     def enthalpy_suction(self, temp_evap):
         """Enthalpy of the superheated suction gas [J/kg] at evaporating temperature [°C]."""
@@ -116,6 +125,26 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "hvaclab"
 
 
+def source_digest(*modules: str) -> str:
+    """
+    A short hash of the source of some hvaclab modules, for cache keys: a change to the
+    physics code then invalidates what was computed with the old code.
+
+    Parameters
+    ----------
+    *modules : str
+        Module file names relative to the package, e.g. ``"plant/heat_pump.py"``.
+    """
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for name in modules:
+        try:
+            digest.update((root / name).read_bytes())
+        except OSError:  # pragma: no cover - an installed package always has its sources
+            digest.update(name.encode())
+    return digest.hexdigest()[:16]
+
+
 def _coolprop_version() -> str:
     try:
         return metadata.version("CoolProp")
@@ -124,10 +153,10 @@ def _coolprop_version() -> str:
 
 
 def _tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.ndarray]:
-    """Evaluate the states on the table grids with CoolProp (about 20 ms after import)."""
+    """Evaluate the states on the table grids with CoolProp's full equation of state."""
     from CoolProp import CoolProp as CP  # noqa: N817 - CoolProp's own idiom
 
-    state = CP.AbstractState("BICUBIC&HEOS", fluid)
+    state = CP.AbstractState("HEOS", fluid)
     temp_critical = state.T_critical() - ZERO_CELSIUS
 
     def grid(lo, hi):
@@ -145,7 +174,10 @@ def _tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.n
 
     suction = np.empty((temps_e.size, 3))
     for i, t in enumerate(temps_e):
-        state.update(CP.PT_INPUTS, saturation(t, 1.0), t + superheat + ZERO_CELSIUS)
+        if superheat > 0.0:
+            state.update(CP.PT_INPUTS, saturation(t, 1.0), t + superheat + ZERO_CELSIUS)
+        else:  # saturated vapour: (p, T) does not fix a state on the saturation line
+            state.update(CP.QT_INPUTS, 1.0, t + ZERO_CELSIUS)
         suction[i] = state.hmass(), state.rhomass(), state.smass()
 
     h_liq = np.empty_like(temps_c)
@@ -177,7 +209,8 @@ def _tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.n
 
 def _load_or_tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.ndarray]:
     key = f"{fluid}|{superheat:.6g}|{subcooling:.6g}|{TABLE_STEP}|{TEMP_EVAP_RANGE}|"
-    key += f"{TEMP_COND_RANGE}|{_coolprop_version()}|{_TABLE_SCHEMA}"
+    key += f"{TEMP_COND_RANGE}|{_coolprop_version()}|{_TABLE_SCHEMA}|"
+    key += source_digest("plant/refrigerant.py")
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     path = cache_dir() / f"refrigerant-{fluid}-{digest}.npz"
     try:
@@ -243,6 +276,7 @@ def cycle_properties(
         temp_critical=float(t["temp_critical"]),
         temp_cond_max=float(t["temps_c"][-1]),
         _p_sat=CubicSpline(t["temps_all"], np.log(t["p_dew"])),
+        _t_sat=CubicSpline(np.log(t["p_dew"]), t["temps_all"]),
         _h_suction=CubicSpline(t["temps_e"], t["suction"][:, 0]),
         _rho_suction=CubicSpline(t["temps_e"], t["suction"][:, 1]),
         _h_liquid=CubicSpline(t["temps_c"], t["h_liq"]),
