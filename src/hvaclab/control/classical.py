@@ -1,0 +1,204 @@
+"""
+Classical controllers of the study (seed section 4): On-Off with hysteresis, and PI with a
+fixed or a variable set-point, minimum speed and switch-off below the band.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hvaclab.control.base import COMMAND_MIN, ComfortBand, Controller, check_positive
+from hvaclab.errors import ConfigError
+
+#: PI gains tuned on the default plant by SIMC (docs/controllers.md, hvaclab.control.tuning).
+DEFAULT_KP = 0.5
+"""Proportional gain. [1/K]"""
+DEFAULT_TI = 1350.0
+"""Integral time. [s]"""
+
+
+class OnOff(Controller):
+    """
+    On-Off thermostat: full speed above ``setpoint + hysteresis``, off below
+    ``setpoint - hysteresis``, unchanged in between.
+
+    Parameters
+    ----------
+    setpoint : float, default 26
+        Summer set-point. [°C]
+    hysteresis : float, default 1
+        Half-width of the band. [K]
+    sample_time : float, default 60
+        Thermostat sampling period. [s]
+    """
+
+    id = "on-off"
+
+    def __init__(self, setpoint: float = 26.0, hysteresis: float = 1.0, sample_time: float = 60.0):
+        self.setpoint = float(setpoint)
+        self.hysteresis = check_positive("hysteresis", hysteresis)
+        self.sample_time = check_positive("sample_time", sample_time)
+        if not 10.0 <= self.setpoint <= 35.0:
+            raise ConfigError(f"setpoint {setpoint} °C is outside 10..35 °C")
+        self.reset()
+
+    def reset(self, *, seed=None):
+        self._on = False
+
+    def step(self, observation, forecast):
+        temp = observation["temp_in"]
+        if temp > self.setpoint + self.hysteresis:
+            self._on = True
+        elif temp < self.setpoint - self.hysteresis:
+            self._on = False
+        return 1.0 if self._on else 0.0
+
+    def info(self):
+        return {"setpoint": self.setpoint, "on": float(self._on)}
+
+
+class PI(Controller):
+    """
+    PI speed control with minimum speed, anti-windup, and switch-off below the band.
+
+    While on, the command is :math:`u = K_p (e + \\frac{1}{T_i}\\int e\\,dt)` with
+    :math:`e = T_{in} - T_{sp}`, clipped to [``command_min``, 1]; the integrator stops when the
+    output saturates in the direction of the error (conditional integration). The unit switches
+    off when the indoor temperature falls below ``setpoint - hysteresis`` and back on above
+    ``setpoint + hysteresis``; on restart the integrator is set so the command starts at the
+    minimum (bumpless).
+
+    Parameters
+    ----------
+    setpoint : float, default 26
+        Fixed set-point. [°C]
+    hysteresis : float, default 1
+        Switch-off and switch-on distance from the set-point. [K]
+    kp : float
+        Proportional gain. [1/K]
+    ti : float
+        Integral time. [s]
+    sample_time : float, default 60
+        [s]
+    command_min : float, default 0.23
+        Minimum running command. [-]
+    variable_setpoint : bool, default False
+        If True the set-point is ``temp_out - offset`` clipped to the comfort band (seed
+        section 4.3) instead of ``setpoint``.
+    offset : float, default 5
+        Difference between outdoor temperature and the variable set-point. [K]
+    band : ComfortBand, optional
+        Clipping range of the variable set-point.
+    """
+
+    id = "pi-hysteresis"
+
+    def __init__(
+        self,
+        setpoint: float = 26.0,
+        hysteresis: float = 1.0,
+        kp: float = DEFAULT_KP,
+        ti: float = DEFAULT_TI,
+        sample_time: float = 60.0,
+        command_min: float = COMMAND_MIN,
+        variable_setpoint: bool = False,
+        offset: float = 5.0,
+        band: ComfortBand | None = None,
+    ):
+        self.setpoint = float(setpoint)
+        if not 10.0 <= self.setpoint <= 35.0:
+            raise ConfigError(f"setpoint {setpoint} °C is outside 10..35 °C")
+        self.hysteresis = check_positive("hysteresis", hysteresis)
+        self.kp = check_positive("kp", kp)
+        self.ti = check_positive("ti", ti)
+        self.sample_time = check_positive("sample_time", sample_time)
+        self.command_min = check_positive("command_min", command_min)
+        self.variable_setpoint = bool(variable_setpoint)
+        self.offset = float(offset)
+        self.band = band or ComfortBand()
+        if self.variable_setpoint:
+            self.id = "pi-variable-setpoint"
+        self.reset()
+
+    def reset(self, *, seed=None):
+        self._integral = 0.0
+        self._on = False
+        self._sp = self.setpoint
+        self._u = 0.0
+
+    def current_setpoint(self, observation) -> float:
+        """The set-point now: fixed, or outdoor minus the offset clipped to the band. [°C]"""
+        if not self.variable_setpoint:
+            return self.setpoint
+        target = observation["temp_out"] - self.offset
+        return min(max(target, self.band.lower), self.band.upper)
+
+    def step(self, observation, forecast):
+        sp = self._sp = self.current_setpoint(observation)
+        error = observation["temp_in"] - sp
+        if self._on and error < -self.hysteresis:
+            self._on = False
+        elif not self._on and error > self.hysteresis:
+            self._on = True
+            self._integral = self.command_min - self.kp * error  # bumpless restart
+        if not self._on:
+            self._u = 0.0
+            return 0.0
+        u = self.kp * error + self._integral
+        saturated_high = u >= 1.0 and error > 0.0
+        saturated_low = u <= self.command_min and error < 0.0
+        if not (saturated_high or saturated_low):
+            self._integral += self.kp * self.sample_time / self.ti * error
+        u = self.kp * error + self._integral
+        self._u = float(min(max(u, self.command_min), 1.0))
+        if not math.isfinite(self._u):  # pragma: no cover - guarded by the settings checks
+            self._u = self.command_min
+        return self._u
+
+    def info(self):
+        return {"setpoint": self._sp, "on": float(self._on), "integral": self._integral}
+
+
+class GradientShutdown(Controller):
+    """
+    The study's gradient rule around any controller: force the unit off when the outdoor
+    temperature is falling and near the comfort band's upper limit ("free cooling").
+
+    Each step the wrapped controller runs as usual (its state stays consistent); its command
+    is replaced by 0 when :math:`T_{out}(t + T_s) - T_{out}(t) < 0` according to the forecast
+    and :math:`T_{out}(t) - T_{upper} \\le \\delta`.
+
+    Parameters
+    ----------
+    inner : Controller
+        The wrapped controller.
+    delta : float, default 1
+        Distance above the band's upper limit within which the rule acts. [K]
+    band : ComfortBand, optional
+        Comfort band (its upper limit).
+    """
+
+    def __init__(self, inner: Controller, delta: float = 1.0, band: ComfortBand | None = None):
+        if not isinstance(inner, Controller):
+            raise ConfigError("GradientShutdown wraps a Controller")
+        self.inner = inner
+        self.delta = check_positive("delta", delta, allow_zero=True)
+        self.band = band or ComfortBand()
+        self.id = f"{inner.id}-gradient"
+        self.sample_time = inner.sample_time
+        self.horizon = max(1, inner.horizon)
+        self.reset()
+
+    def reset(self, *, seed=None):
+        self.inner.reset(seed=seed)
+        self._shutdown = False
+
+    def step(self, observation, forecast):
+        u = self.inner.step(observation, forecast)
+        falling = forecast.temp_out[1] - forecast.temp_out[0] < 0.0
+        near = forecast.temp_out[0] - self.band.upper <= self.delta
+        self._shutdown = bool(falling and near)
+        return 0.0 if self._shutdown else u
+
+    def info(self):
+        return {**self.inner.info(), "shutdown": float(self._shutdown)}

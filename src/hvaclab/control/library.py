@@ -1,0 +1,20 @@
+"""The built-in controllers, registered by id (importing this module registers them)."""
+
+from __future__ import annotations
+
+from hvaclab.control.base import register
+from hvaclab.control.classical import PI, GradientShutdown, OnOff
+
+
+def _pi_variable(**settings):
+    return PI(variable_setpoint=True, **settings)
+
+
+def _pi_variable_gradient(delta: float = 1.0, **settings):
+    return GradientShutdown(PI(variable_setpoint=True, **settings), delta=delta)
+
+
+register("on-off", OnOff)
+register("pi-hysteresis", PI)
+register("pi-variable-setpoint", _pi_variable)
+register("pi-variable-setpoint-gradient", _pi_variable_gradient)

@@ -1,0 +1,20 @@
+"""Closed-loop simulation: the plant at its step, a controller at its own period, forecasts."""
+
+from hvaclab.sim.closed_loop import ClosedLoopResult, run_closed_loop
+from hvaclab.sim.forecast import (
+    Forecast,
+    NoisyForecast,
+    PerfectForecast,
+    PersistenceForecast,
+    forecast_provider,
+)
+
+__all__ = [
+    "ClosedLoopResult",
+    "Forecast",
+    "NoisyForecast",
+    "PerfectForecast",
+    "PersistenceForecast",
+    "forecast_provider",
+    "run_closed_loop",
+]
