@@ -411,7 +411,7 @@ class Plant:
         log_u, log_n, log_ta, log_tm, log_w, log_qs, log_ql, log_mc, log_qc, log_pc, log_fan = (
             log[name] for name in names
         )
-        targets = np.atleast_1d(command_to_speed(np.asarray(commands, dtype=float), hp)).tolist()
+        targets = np.atleast_1d(command_to_speed(np.asarray(commands), hp)).tolist()
         ta, tm, w = self._x
         speed = self._speed
         qs, ql, mc, qc = self._lags

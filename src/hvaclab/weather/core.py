@@ -114,6 +114,15 @@ class Weather:
         """Stamps in seconds from :attr:`start`. [s]"""
         return _seconds_since(self.data.index, self.data.index[0])
 
+    @cached_property
+    def _columns(self) -> dict[str, np.ndarray]:
+        """Column values as float arrays (pandas column access costs ~20 us each call)."""
+        return {column: self.data[column].to_numpy(dtype=float) for column in COLUMNS}
+
+    @cached_property
+    def _midpoints(self) -> np.ndarray:
+        return self._stamp_seconds - 0.5 * self.spacing
+
     def sample(self, seconds: np.ndarray) -> dict[str, np.ndarray]:
         """
         Weather at arbitrary times, for every column.
@@ -143,10 +152,9 @@ class Weather:
         t = np.asarray(seconds, dtype=float)
         self._check_sample_range(t)
         stamps = self._stamp_seconds
-        midpoints = stamps - 0.5 * self.spacing
+        midpoints = self._midpoints
         result = {}
-        for column in COLUMNS:
-            values = self.data[column].to_numpy(dtype=float)
+        for column, values in self._columns.items():
             if column in IRRADIANCE_COLUMNS:
                 result[column] = np.maximum(np.interp(t, midpoints, values), 0.0)
             else:
