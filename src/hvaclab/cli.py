@@ -71,6 +71,13 @@ def simulate(
         Path | None,
         typer.Option(help="CSV with columns time [s], command [-] (held until the next row)."),
     ] = None,
+    controller: Annotated[
+        str | None, typer.Option(help="Closed loop with this controller id (see --list).")
+    ] = None,
+    forecast: Annotated[
+        str, typer.Option(help="Forecast for the controller: perfect, persistence, noisy:RMSE.")
+    ] = "perfect",
+    seed: Annotated[int, typer.Option(help="Seed of the noisy forecast.")] = 0,
     hours: Annotated[
         float | None, typer.Option(help="Length of the period [h] (default 48).")
     ] = None,
@@ -82,45 +89,60 @@ def simulate(
     ] = None,
     dt: Annotated[float, typer.Option(help="Plant time step [s].")] = 10.0,
     out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+    list_controllers: Annotated[
+        bool, typer.Option("--list", help="List the controller ids and exit.")
+    ] = False,
 ):
-    """One open-loop run of the plant: writes timeseries.csv, summary.json, simulate.png."""
+    """One run of the plant, open loop (--speed, --speed-profile) or closed loop (--controller).
+
+    Writes timeseries.csv, summary.json and simulate.png to --out.
+    """
     from hvaclab import io
+    from hvaclab.control import make, registered
     from hvaclab.errors import CommandError
     from hvaclab.plant.plant import Plant, check_command
+    from hvaclab.sim import forecast_provider, run_closed_loop
     from hvaclab.weather import load_weather
 
-    if (speed is None) == (speed_profile is None):
-        raise CommandError("give exactly one of --speed and --speed-profile")
+    if list_controllers:
+        print("\n".join(registered()))
+        return
+    given = [v is not None for v in (speed, speed_profile, controller)]
+    if sum(given) != 1:
+        raise CommandError("give exactly one of --speed, --speed-profile and --controller")
     out_dir = _out_dir(out, "simulate")
+    # Check every input before any work or any file is written.
     if speed is not None:
         check_command(speed)
     profile = io.read_command_profile(speed_profile) if speed_profile is not None else None
     wx = load_weather(weather, start=start, hours=48.0 if hours is None else hours)
+    ctrl = make(controller) if controller is not None else None
+    provider = forecast_provider(forecast, wx, seed=seed) if ctrl is not None else None
     t0 = time.perf_counter()
     plant = Plant(weather=wx, dt=dt)
-    if profile is not None:
-        commands = io.hold_profile(*profile, plant.n_steps, plant.dt)
+    if ctrl is not None:
+        closed = run_closed_loop(ctrl, plant, provider, seed=seed)
+        result, summary, frame = closed.plant, closed.summary(), closed.timeseries
+        command_info = {"controller": ctrl.id, "forecast": forecast, "seed": seed}
     else:
-        commands = speed
-    result = plant.run(commands)
+        commands = io.hold_profile(*profile, plant.n_steps, plant.dt) if profile else speed
+        result = plant.run(commands)
+        summary, frame = result.summary(), result.timeseries
+        command_info = {"profile": str(speed_profile)} if profile else {"constant": speed}
     wall = time.perf_counter() - t0
 
-    summary = result.summary()
     summary["energy_balance"] = result.energy_balance()
     summary["wall_time_s"] = wall
     summary["hvaclab_version"] = __version__
-    summary["command"] = (
-        {"profile": str(speed_profile)} if profile is not None else {"constant": speed}
-    )
+    summary["command"] = command_info
     out_dir.mkdir(parents=True, exist_ok=True)
-    io.write_frame_csv(out_dir / "timeseries.csv", result.timeseries)
+    io.write_frame_csv(out_dir / "timeseries.csv", frame)
     io.write_json(out_dir / "summary.json", summary)
     from hvaclab.report.figures import plot_plant_run, save_figure
 
-    figure = out_dir / "simulate.png"
     tmp = out_dir / ".simulate.tmp.png"
     save_figure(plot_plant_run(result), tmp)
-    tmp.replace(figure)
+    tmp.replace(out_dir / "simulate.png")
     _print_summary(summary, out_dir)
 
 

@@ -10,10 +10,12 @@ import math
 from hvaclab.control.base import COMMAND_MIN, ComfortBand, Controller, check_positive
 from hvaclab.errors import ConfigError
 
-#: PI gains tuned on the default plant by SIMC (docs/controllers.md, hvaclab.control.tuning).
-DEFAULT_KP = 0.5
+#: PI gains tuned on the default plant by SIMC with a 600 s closed-loop time constant
+#: (:func:`hvaclab.control.tuning.tune_pi`: step 0.5 -> 0.7 at 35 °C, FOPDT fit over the first
+#: hour: gain -3.63 K, time constant 2021 s, dead time 45 s plus half a 60 s sample).
+DEFAULT_KP = 0.82
 """Proportional gain. [1/K]"""
-DEFAULT_TI = 1350.0
+DEFAULT_TI = 2020.0
 """Integral time. [s]"""
 
 
