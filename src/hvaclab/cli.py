@@ -202,6 +202,88 @@ def validate(
     )
 
 
+@app.command()
+def identify(
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+    sample_time: Annotated[float, typer.Option(help="Sampling period [s].")] = 600.0,
+    signal: Annotated[
+        str, typer.Option(help="Excitation: step (the study's), prbs or multilevel.")
+    ] = "step",
+    seed: Annotated[int, typer.Option(help="Seed of the random excitations.")] = 0,
+    train_fraction: Annotated[float, typer.Option(help="Estimation share of the data.")] = 0.7,
+):
+    """The identification study: excitation run, ARX order search, chosen model.
+
+    Writes orders.csv, model.json, data.png, criteria.png, predictions.png and prints the best
+    structures like the study's Table 2.
+    """
+    from rich.table import Table
+    from rich.text import Text
+
+    from hvaclab import io
+    from hvaclab.errors import ConfigError
+    from hvaclab.ident import save_model, summary_table
+    from hvaclab.ident.excitation import SIGNALS
+    from hvaclab.ident.pipeline import identify as run_identification
+    from hvaclab.report.figures import (
+        plot_identification_data,
+        plot_order_criteria,
+        plot_predictions,
+        save_figure,
+    )
+
+    out_dir = _out_dir(out, "identify")
+    if signal not in SIGNALS:
+        raise ConfigError(f"unknown --signal {signal!r}; expected one of {', '.join(SIGNALS)}")
+    if not 0.1 <= train_fraction <= 0.95:
+        raise ConfigError(f"--train-fraction {train_fraction} is outside 0.1..0.95")
+    if not 10.0 <= sample_time <= 3600.0:
+        raise ConfigError(f"--sample-time {sample_time} s is outside 10..3600 s")
+    t0 = time.perf_counter()
+    result = run_identification(
+        signal=signal, sample_time=sample_time, seed=seed, train_fraction=train_fraction
+    )
+    wall = time.perf_counter() - t0
+    out_dir.mkdir(parents=True, exist_ok=True)
+    io.write_frame_csv(out_dir / "orders.csv", result.table.set_index("output"))
+    save_model(out_dir / "model.json", result.system, arx=result.models, meta=result.meta())
+    for name, axes in (
+        ("data", plot_identification_data(result.data)),
+        ("criteria", plot_order_criteria(result.table)),
+        ("predictions", plot_predictions(result.data, result.predictions(), result.fit_test_pct)),
+    ):
+        tmp = out_dir / f".{name}.tmp.png"
+        save_figure(axes, tmp)
+        tmp.replace(out_dir / f"{name}.png")
+
+    best = summary_table(result.table).head(6)
+    table = Table(title=Text(f"hvaclab identify: {signal} excitation, Ts = {sample_time:g} s"))
+    for name in ("structure", "mean FPE", "mean nAIC", "mean FIT [%]"):
+        table.add_column(Text(name), justify="right")
+    for _, row in best.iterrows():
+        table.add_row(
+            *(
+                Text(v)
+                for v in (
+                    str(row["structure"]),
+                    f"{row['fpe']:.4g}",
+                    f"{row['naic']:.2f}",
+                    f"{row['fit_sim_test']:.2f}",
+                )
+            )
+        )
+    console = _console()
+    console.print(table)
+    fits = ", ".join(f"{k} {v:.1f} %" for k, v in result.fit_test_pct.items())
+    console.print(
+        Text(
+            f"chosen {result.selected.label} (FPE minimum {result.fpe_min.label}, "
+            f"nAIC minimum {result.naic_min.label}); test FIT: {fits}"
+        )
+    )
+    console.print(Text(f"wrote {out_dir}/orders.csv, model.json, figures in {wall:.2f} s"))
+
+
 def _print_summary(summary: dict, out_dir: Path) -> None:
     from rich.table import Table
     from rich.text import Text

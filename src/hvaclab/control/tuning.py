@@ -79,12 +79,15 @@ def step_response(
     """
     hours = settle_hours + fit_hours
     plant = Plant(
-        house, heat_pump, constant_weather(temp_out, hours + 1.0), dt=dt,
+        house,
+        heat_pump,
+        constant_weather(temp_out, hours + 1.0),
+        dt=dt,
         initial=PlantState(26.0, 26.0, 0.0105),
     )
     n = plant.n_steps
-    k0 = int(round(settle_hours * 3600.0 / dt))
-    k1 = int(round(hours * 3600.0 / dt))
+    k0 = round(settle_hours * 3600.0 / dt)
+    k1 = round(hours * 3600.0 / dt)
     commands = np.full(n, u0)
     commands[k0:] = u0 + du
     temp = plant.run(commands).timeseries["temp_in"].to_numpy()

@@ -120,3 +120,121 @@ def plot_validation(sweep: dict, ax=None):
         a.grid(alpha=0.3)
     axes[0].legend(fontsize="small")
     return axes
+
+
+def plot_identification_data(data, ax=None):
+    """
+    The identification run (the study's Fig. 3): command, temperatures and powers.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        From :func:`hvaclab.ident.excitation.identification_data`.
+    ax : sequence of three Axes, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    axes = _axes(ax, 3)
+    hours = data.index.to_numpy() / SECONDS_PER_HOUR
+    axes[0].step(hours, data["speed"], where="post", color="tab:purple")
+    axes[0].set_ylabel("command [-]")
+    axes[1].plot(hours, data["temp_out"], color="tab:orange", label="outdoor")
+    axes[1].plot(hours, data["temp_in"], color="tab:blue", label="indoor")
+    axes[1].set_ylabel("temperature [°C]")
+    axes[1].legend(fontsize="small")
+    for name, colour in (
+        ("power_elec", "k"),
+        ("power_cond", "tab:red"),
+        ("power_cool", "tab:blue"),
+        ("power_house", "tab:green"),
+    ):
+        axes[2].plot(hours, data[name] / 1e3, color=colour, lw=0.9, label=name)
+    axes[2].set_ylabel("power [kW]")
+    axes[2].set_xlabel("time [h]")
+    axes[2].legend(fontsize="small", ncol=4)
+    for a in axes:
+        a.grid(alpha=0.3)
+    return axes
+
+
+def plot_order_criteria(table, ax=None):
+    """
+    FPE and nAIC of every structure (the study's Figs. 5 and 6), one line per output.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        From :func:`hvaclab.ident.search.order_search`.
+    ax : sequence of two Axes, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    if ax is None:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True, constrained_layout=True)
+    axes = np.atleast_1d(ax)
+    labels = None
+    for output, rows in table.groupby("output", sort=False):
+        rows = rows.sort_values(["na", "nb", "nk"])
+        labels = [f"({a},{b},{k})" for a, b, k in rows[["na", "nb", "nk"]].to_numpy()]
+        x = np.arange(len(rows))
+        fpe = rows["fpe"].to_numpy()
+        axes[0].semilogy(x, fpe / np.nanmin(fpe), marker=".", lw=0.8, label=output)
+        axes[1].plot(x, rows["naic"].to_numpy(), marker=".", lw=0.8, label=output)
+    axes[0].set_ylabel("FPE / its minimum [-]")
+    axes[1].set_ylabel("nAIC [-]")
+    axes[0].legend(fontsize="small", ncol=5)
+    if labels:
+        axes[1].set_xticks(np.arange(len(labels)))
+        axes[1].set_xticklabels(labels, rotation=90, fontsize=7)
+    axes[1].set_xlabel("structure (na, nb, nk)")
+    for a in axes:
+        a.grid(alpha=0.3)
+    return axes
+
+
+def plot_predictions(data, predictions, fit_pct, ax=None):
+    """
+    Model simulation against the plant on the test part, FIT in the legend (the study's Fig. 8).
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        Identification data.
+    predictions : pandas.DataFrame
+        Simulated model outputs on the test part (one column per output).
+    fit_pct : dict
+        Simulation FIT per output. [%]
+    ax : sequence of Axes, optional (one per output)
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    names = list(predictions.columns)
+    axes = _axes(ax, len(names), height=1.9)
+    hours = predictions.index.to_numpy() / SECONDS_PER_HOUR
+    for a, name in zip(axes, names, strict=False):
+        scale, unit = (1.0, "°C") if name.startswith("temp") else (1e-3, "kW")
+        a.plot(hours, data.loc[predictions.index, name] * scale, color="k", lw=1.0, label="plant")
+        a.plot(
+            hours,
+            predictions[name] * scale,
+            color="tab:red",
+            lw=1.0,
+            ls="--",
+            label=f"model, FIT {fit_pct[name]:.1f} %",
+        )
+        a.set_ylabel(f"{name} [{unit}]", fontsize="small")
+        a.legend(fontsize="small", loc="upper right")
+        a.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [h]")
+    return axes

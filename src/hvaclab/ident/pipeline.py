@@ -1,0 +1,151 @@
+"""
+The identification study end to end: excitation run, order search, chosen model, state space.
+
+``hvaclab identify`` is a thin shell around :func:`identify`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from hvaclab.ident.arx import ArxModel
+from hvaclab.ident.excitation import INPUTS, OUTPUTS, identification_data
+from hvaclab.ident.search import ArxStructure, order_search, select_structure
+from hvaclab.ident.statespace import StateSpaceModel, stack_models
+
+
+@dataclass(frozen=True)
+class IdentificationResult:
+    """What the identification study produced."""
+
+    data: pd.DataFrame
+    """The sampled excitation run (inputs and outputs, index time [s])."""
+    table: pd.DataFrame
+    """Every structure x output with FPE, nAIC, AIC, AICc, BIC and both FITs."""
+    selected: ArxStructure
+    """The structure chosen by simulation FIT on the test part (temp_in, power_elec)."""
+    fpe_min: ArxStructure
+    """The structure minimising FPE (summed over outputs)."""
+    naic_min: ArxStructure
+    """The structure minimising nAIC (summed over outputs)."""
+    models: dict
+    """Fitted :class:`~hvaclab.ident.arx.ArxModel` of each output (training part)."""
+    system: StateSpaceModel
+    """The stacked state-space model for control."""
+    fit_test_pct: dict
+    """Simulation FIT on the test part, per output. [%]"""
+    n_train: int
+    """Samples in the training part."""
+    signal: str
+    """Excitation signal name."""
+
+    @property
+    def sample_time(self) -> float:
+        """[s]"""
+        return self.system.sample_time
+
+    def predictions(self) -> pd.DataFrame:
+        """Simulated model outputs over the test part (initialised from the samples before)."""
+        u = self.data[list(INPUTS)].to_numpy()
+        columns = {}
+        for name, model in self.models.items():
+            y = self.data[name].to_numpy()
+            n0 = self.n_train - model.n_lags_
+            pred = model.predict(y[n0:], u[n0:], horizon=None)
+            columns[name] = pred[model.n_lags_ :]
+        return pd.DataFrame(columns, index=self.data.index[self.n_train :])
+
+    def meta(self) -> dict:
+        """What :func:`~hvaclab.ident.model_io.save_model` stores besides the matrices."""
+        t = self.data.index.to_numpy()
+        return {
+            "fit_test_pct": self.fit_test_pct,
+            "training": {"start": float(t[0]), "end": float(t[self.n_train - 1])},
+            "signal": self.signal,
+            "structure": self.selected.label,
+            "fpe_min": self.fpe_min.label,
+            "naic_min": self.naic_min.label,
+        }
+
+
+def identify(
+    data: pd.DataFrame | None = None,
+    *,
+    signal: str = "step",
+    sample_time: float = 600.0,
+    plant=None,
+    seed: int = 0,
+    train_fraction: float = 0.7,
+    na=range(1, 5),
+    nb=range(1, 5),
+    nk=range(0, 3),
+    nk_min_per_input=None,
+    priority=("temp_in", "power_elec"),
+) -> IdentificationResult:
+    """
+    Identify one MISO ARX model per output and the state-space model for control.
+
+    Parameters
+    ----------
+    data : DataFrame, optional
+        Identification data (as :func:`~hvaclab.ident.excitation.identification_data`
+        returns); simulated with ``signal`` on ``plant`` if omitted.
+    signal, sample_time, plant, seed
+        For the excitation run.
+    train_fraction : float, default 0.7
+        Share of the samples used for estimation; the rest is the test part.
+    na, nb, nk, nk_min_per_input
+        The grid (see :func:`~hvaclab.ident.search.order_search`).
+    priority : sequence of str
+        Outputs whose test FIT chooses the structure.
+
+    Returns
+    -------
+    IdentificationResult
+    """
+    if data is None:
+        data = identification_data(signal, sample_time, plant=plant, seed=seed)
+    outputs = {name: data[name].to_numpy() for name in OUTPUTS}
+    inputs = data[list(INPUTS)].to_numpy()
+    table = order_search(
+        outputs,
+        inputs,
+        na=na,
+        nb=nb,
+        nk=nk,
+        train_fraction=train_fraction,
+        input_names=INPUTS,
+        nk_min_per_input=nk_min_per_input,
+    )
+    choice = select_structure(table, priority)
+    n_train = int(table.attrs["n_train"])
+    structure = choice["selected"]
+    models: dict[str, ArxModel] = {
+        name: structure.model().fit(y[:n_train], inputs[:n_train]) for name, y in outputs.items()
+    }
+    sample = float(np.median(np.diff(data.index.to_numpy())))
+    system = stack_models(models, sample_time=sample, input_names=INPUTS)
+    chosen = table[
+        (table["na"] == structure.na)
+        & (table["nb"] == structure.nb)
+        & (table["nk"] == structure.nk)
+    ]
+    for i, name in enumerate(INPUTS):
+        chosen = chosen[chosen[f"nk_{name}"] == structure.nk_per_input[i]]
+    fit = {name: float(chosen.loc[chosen["output"] == name, "fit_sim_test"].iloc[0])
+           for name in OUTPUTS}  # fmt: skip
+    return IdentificationResult(
+        data=data,
+        table=table,
+        selected=structure,
+        fpe_min=choice["fpe_min"],
+        naic_min=choice["naic_min"],
+        models=models,
+        system=system,
+        fit_test_pct=fit,
+        n_train=n_train,
+        signal=signal,
+    )

@@ -1,0 +1,414 @@
+"""
+Grid search over ARX structures (na, nb, nk) for several outputs, and the choice of one
+structure shared by all outputs, as in the study's identification (its Table 2).
+
+Each output gets its own MISO ARX model on the same inputs. The record is split in time:
+the first ``train_fraction`` (70 %) estimates the model and gives the information criteria
+(loss, FPE, nAIC, AIC, AICc, BIC, all on estimation data); the rest (30 %) is the test part,
+where the model is compared with the measurement
+
+- in pure simulation (``fit_sim_test``, MATLAB ``compare``'s default; this is the FIT that
+  chooses orders), started from the measured samples just before the test part, and
+- in one-step prediction (``fit_1step_test``), reported for completeness: it is near 100 % for
+  almost any ARX model and says little about a model used for prediction over a horizon.
+
+Example
+-------
+>>> table = order_search({"temp_in": temp_in, "power_elec": power_elec}, inputs)  # doctest: +SKIP
+>>> choice = select_structure(table)  # doctest: +SKIP
+>>> model = choice["selected"].model().fit(temp_in, inputs)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import itertools
+import numbers
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from hvaclab.errors import ConfigError, DataError
+from hvaclab.ident import metrics
+from hvaclab.ident.arx import ArxModel, _as_inputs, _as_output
+
+__all__ = ["TABLE_COLUMNS", "ArxStructure", "order_search", "select_structure", "summary_table"]
+
+#: Columns of :func:`order_search`'s table, in order; then ``n_samples`` and one
+#: ``nk_<input name>`` column per input.
+TABLE_COLUMNS = (
+    "output",
+    "na",
+    "nb",
+    "nk",
+    "n_params",
+    "loss",
+    "fpe",
+    "naic",
+    "aic",
+    "aicc",
+    "bic",
+    "fit_sim_test",
+    "fit_1step_test",
+)
+
+_KEY = ["na", "nb", "nk"]
+
+
+@dataclass(frozen=True)
+class ArxStructure:
+    """One ARX structure of the grid, the same for every output."""
+
+    na: int
+    """Number of poles. [-]"""
+    nb: int
+    """Number of B coefficients, the same for every input. [-]"""
+    nk: int
+    """Delay of the grid point; inputs with a minimum delay use ``nk_per_input``. [samples]"""
+    nk_per_input: tuple[int, ...]
+    """Delay actually used for each input, ``max(nk, nk_min_per_input[j])``. [samples]"""
+
+    @property
+    def label(self) -> str:
+        """The study's notation, ``"(2,2,0)"``; per-input delays shown when they differ."""
+        if all(k == self.nk for k in self.nk_per_input):
+            return f"({self.na},{self.nb},{self.nk})"
+        return f"({self.na},{self.nb},{tuple(self.nk_per_input)})".replace(" ", "")
+
+    @property
+    def n_params(self) -> int:
+        """Free parameters of one output's model, ``na + nb * n_inputs``. [-]"""
+        return self.na + self.nb * len(self.nk_per_input)
+
+    def model(self) -> ArxModel:
+        """An unfitted :class:`ArxModel` with this structure."""
+        return ArxModel(
+            na=self.na, nb=(self.nb,) * len(self.nk_per_input), nk=tuple(self.nk_per_input)
+        )
+
+
+def _orders(values, name: str, minimum: int) -> list[int]:
+    if isinstance(values, numbers.Integral):
+        values = [values]
+    if not isinstance(values, Iterable):
+        raise ConfigError(f"{name} must be an int or an iterable of ints, got {values!r}")
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < minimum:
+            raise ConfigError(f"{name} values must be integers >= {minimum}, got {v!r}")
+        out.append(int(v))
+    if not out:
+        raise ConfigError(f"{name} is empty; give at least one order")
+    return sorted(set(out))
+
+
+def order_search(
+    outputs: Mapping[str, np.ndarray],
+    inputs,
+    *,
+    na: Iterable[int] = range(1, 5),
+    nb: Iterable[int] = range(1, 5),
+    nk: Iterable[int] = range(0, 3),
+    train_fraction: float = 0.7,
+    input_names: Sequence[str] = ("speed", "temp_out"),
+    nk_min_per_input: Sequence[int] | None = None,
+) -> pd.DataFrame:
+    """
+    Fit every ARX structure of a grid to every output and score it.
+
+    Parameters
+    ----------
+    outputs : mapping of str to array_like, each shape (N,)
+        Measured outputs by name, e.g. ``{"temp_in": ..., "power_elec": ...}``. [glossary unit]
+    inputs : array_like, shape (N, n_inputs)
+        Measured inputs shared by all outputs, columns named by ``input_names``.
+        [glossary unit per column]
+    na, nb, nk : iterable of int
+        Grid values of the number of poles (>= 0), of B coefficients (>= 1, the same for every
+        input) and of the delay (>= 0, the same for every input unless raised by
+        ``nk_min_per_input``). The default grid has 4 x 4 x 3 = 48 structures. [-], [-], [samples]
+    train_fraction : float, default 0.7
+        Share of the record, from its start, used for estimation; the rest is the test
+        part. [-]
+    input_names : sequence of str, default ("speed", "temp_out")
+        One name per input column.
+    nk_min_per_input : sequence of int, optional
+        Minimum delay per input: input ``j`` uses ``max(nk, nk_min_per_input[j])``. ``(1, 0)``
+        keeps the compressor command out of direct feedthrough while the outdoor temperature
+        may still act at once: MATLAB's MPC rejects a direct feedthrough from a manipulated
+        variable (it allows one from a measured disturbance). Grid points that become
+        duplicates are kept once (with the larger grid ``nk``). [samples]
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per output and structure, columns :data:`TABLE_COLUMNS` (criteria on the
+        estimation part, ``fit_*_test`` [%] on the test part), then ``n_samples`` (estimation
+        samples used) and ``nk_<input name>`` (delay used per input). ``attrs`` holds
+        ``input_names``, ``n_train`` and ``n_test``. A structure that cannot be estimated on
+        these data (e.g. linearly dependent regressors) gets NaN criteria and FITs, with a
+        warning.
+
+    Raises
+    ------
+    ConfigError
+        Bad grid values, ``train_fraction`` outside (0, 1), names or minimum delays that do
+        not match the inputs.
+    DataError
+        NaN or infinite data, mismatched lengths, an input constant over the estimation part,
+        too few samples.
+    """
+    if not isinstance(outputs, Mapping) or not outputs:
+        raise ConfigError("outputs must be a non-empty mapping of output name to series")
+    u = _as_inputs(inputs, None, "inputs")
+    n_total, n_inputs = u.shape
+    names = tuple(input_names)
+    if len(names) != n_inputs or len(set(names)) != n_inputs:
+        raise ConfigError(
+            f"input_names must give one distinct name per input column; got {names} for "
+            f"{n_inputs} column(s)"
+        )
+    if nk_min_per_input is None:
+        nk_min = (0,) * n_inputs
+    else:
+        nk_min = tuple(_orders([v], "nk_min_per_input", 0)[0] for v in nk_min_per_input)
+        if len(nk_min) != n_inputs:
+            raise ConfigError(
+                f"nk_min_per_input has {len(nk_min)} entries, expected one per input {names}"
+            )
+    if not isinstance(train_fraction, numbers.Real) or not 0.0 < train_fraction < 1.0:
+        raise ConfigError(f"train_fraction must be in (0, 1), got {train_fraction!r}")
+    ys = {}
+    for name, series in outputs.items():
+        y = _as_output(series, f"output {name!r}")
+        if y.shape[0] != n_total:
+            raise DataError(f"output {name!r} has {y.shape[0]} samples but inputs have {n_total}")
+        ys[str(name)] = y
+    n_train = round(train_fraction * n_total)
+    n_test = n_total - n_train
+    if n_train < 2 or n_test < 2:
+        raise DataError(
+            f"{n_total} samples split at {train_fraction} leave {n_train} for estimation and "
+            f"{n_test} for test; both need at least 2"
+        )
+    for j, name in enumerate(names):
+        if np.ptp(u[:n_train, j]) == 0.0:
+            raise DataError(
+                f"input {name!r} is constant ({u[0, j]:g}) over the estimation part (the first "
+                f"{n_train} samples); it does not excite the system"
+            )
+
+    structures: dict[tuple, ArxStructure] = {}
+    for a, b, k in itertools.product(
+        _orders(na, "na", 0), _orders(nb, "nb", 1), _orders(nk, "nk", 0)
+    ):
+        per_input = tuple(max(k, m) for m in nk_min)
+        structures[(a, b, per_input)] = ArxStructure(a, b, k, per_input)  # larger k wins
+
+    rows = []
+    failed = []
+    u_train = u[:n_train]
+    for out_name, y in ys.items():
+        y_train, y_test = y[:n_train], y[n_train:]
+        for s in structures.values():
+            row = {"output": out_name, "na": s.na, "nb": s.nb, "nk": s.nk}
+            row["n_params"] = s.n_params
+            try:
+                model = s.model().fit(y_train, u_train)
+            except DataError as exc:
+                failed.append(f"{out_name} {s.label}: {exc}")
+                row.update(dict.fromkeys(TABLE_COLUMNS[5:], np.nan), n_samples=0)
+            else:
+                n = model.n_lags_
+                start = n_train - n  # simulation starts from the measured samples before
+                if start < 0:
+                    raise DataError(f"the estimation part is shorter than {s.label}'s lags")
+                seg_y, seg_u = y[start:], u[start:]
+                v, m, d = model.loss_, model.n_samples_, model.n_params_
+                with np.errstate(divide="ignore"):
+                    row.update(
+                        loss=v,
+                        fpe=model.fpe_,
+                        naic=model.naic_,
+                        aic=metrics.aic(v, m, d),
+                        aicc=metrics.aicc(v, m, d),
+                        bic=metrics.bic(v, m, d),
+                        fit_sim_test=metrics.fit_percent(
+                            y_test, model.predict(seg_y, seg_u, horizon=None)[n:]
+                        ),
+                        fit_1step_test=metrics.fit_percent(
+                            y_test, model.predict(seg_y, seg_u, horizon=1)[n:]
+                        ),
+                        n_samples=m,
+                    )
+            for j, name in enumerate(names):
+                row[f"nk_{name}"] = s.nk_per_input[j]
+            rows.append(row)
+    if failed and len(failed) == len(rows):
+        raise DataError("no structure could be estimated: " + failed[0])
+    if failed:
+        warnings.warn(
+            f"{len(failed)} of {len(rows)} fits failed and have NaN scores, e.g. {failed[0]}",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    table = pd.DataFrame(rows)
+    table = table[[*TABLE_COLUMNS, "n_samples", *(f"nk_{n}" for n in names)]]
+    int_columns = ["na", "nb", "nk", "n_params", "n_samples", *(f"nk_{n}" for n in names)]
+    table[int_columns] = table[int_columns].astype(int)
+    table.attrs.update(input_names=names, n_train=n_train, n_test=n_test)
+    return table
+
+
+def _input_names(table: pd.DataFrame) -> tuple[str, ...]:
+    names = table.attrs.get("input_names")
+    if names is None:
+        names = tuple(c[3:] for c in table.columns if c.startswith("nk_"))
+    return tuple(names)
+
+
+def _structures(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per structure with the per-input delays."""
+    names = _input_names(table)
+    cols = [*_KEY, "n_params", *(f"nk_{n}" for n in names)]
+    return table[cols].drop_duplicates(_KEY).set_index(_KEY)
+
+
+def _structure_at(info: pd.DataFrame, key, names) -> ArxStructure:
+    row = info.loc[key]
+    na, nb, nk = (int(v) for v in key)
+    return ArxStructure(na, nb, nk, tuple(int(row[f"nk_{n}"]) for n in names))
+
+
+def _check_table(table: pd.DataFrame) -> None:
+    missing = [c for c in TABLE_COLUMNS if c not in getattr(table, "columns", ())]
+    if missing:
+        raise ConfigError(f"table lacks column(s) {missing}; pass the table from order_search")
+    if table.empty:
+        raise ConfigError("table is empty")
+
+
+def select_structure(
+    table: pd.DataFrame,
+    priority: Sequence[str] = ("temp_in", "power_elec"),
+    *,
+    fit_tolerance: float = 0.0,
+) -> dict[str, ArxStructure]:
+    """
+    Choose one structure for all outputs from :func:`order_search`'s table.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table from :func:`order_search`.
+    priority : sequence of str, default ("temp_in", "power_elec")
+        Outputs whose simulation FIT decides (the study's controller needs the indoor
+        temperature and the electrical power most). Empty means all outputs.
+    fit_tolerance : float, default 0.0
+        Parsimony margin. 0 applies the rule below exactly. A positive value takes, among the
+        structures whose priority FIT is within ``fit_tolerance`` of the best, the one with
+        the fewest parameters (then the best priority FIT, then the best FIT over all
+        outputs). Over-parameterised structures that contain the true one simulate almost
+        exactly as well (a few 0.001 % on test data), so the exact rule often picks one of
+        them; a margin of about 0.1 % picks the smallest adequate structure. [%]
+
+    Returns
+    -------
+    dict
+        ``"selected"``: the structure that maximises the mean ``fit_sim_test`` over the
+        priority outputs; ties go to the larger mean over all outputs, then to fewer
+        parameters. ``"fpe_min"`` and ``"naic_min"``: the structures that minimise the *sum
+        over outputs* of FPE and of nAIC. The nAIC sum does not depend on the outputs'
+        units (scaling an output adds a constant to its log V); the FPE sum does, and is
+        dominated by the outputs with the largest numbers (powers in W before temperatures in
+        °C), so FPE is best read per output. Each value is an :class:`ArxStructure`. A
+        structure that failed for any output ranks last.
+
+    Raises
+    ------
+    ConfigError
+        Not an order-search table, or a priority output missing from it.
+    """
+    _check_table(table)
+    priority = tuple(priority)
+    known = list(dict.fromkeys(table["output"]))
+    unknown = [p for p in priority if p not in known]
+    if unknown:
+        raise ConfigError(f"priority output(s) {unknown} are not in the table; it has {known}")
+    names = _input_names(table)
+    info = _structures(table)
+    fit = table["fit_sim_test"].astype(float).fillna(-np.inf)
+    work = table[_KEY].assign(
+        fit_all=fit,
+        fit_prio=fit.where(table["output"].isin(priority or known)),
+        fpe=table["fpe"].astype(float),
+        naic=table["naic"].astype(float),
+    )
+    grouped = work.groupby(_KEY, sort=True)
+    score = pd.DataFrame(
+        {
+            "fit_prio": grouped["fit_prio"].mean(),
+            "fit_all": grouped["fit_all"].mean(),
+            # min_count: a structure with a failed (NaN) output sums to NaN, not to a partial sum
+            "fpe": grouped["fpe"].sum(min_count=len(known)),
+            "naic": grouped["naic"].sum(min_count=len(known)),
+        }
+    ).join(info["n_params"])
+    score["fit_prio"] = score["fit_prio"].fillna(-np.inf)
+    if not (np.isfinite(fit_tolerance) and fit_tolerance >= 0.0):
+        raise ConfigError(f"fit_tolerance must be >= 0 percentage points, got {fit_tolerance!r}")
+    if fit_tolerance > 0.0:
+        near = score[score["fit_prio"] >= score["fit_prio"].max() - fit_tolerance]
+        order, ascending = ["n_params", "fit_prio", "fit_all"], [True, False, False]
+    else:
+        near = score
+        order, ascending = ["fit_prio", "fit_all", "n_params"], [False, False, True]
+    best = near.sort_values(order, ascending=ascending, kind="stable").index[0]
+    fpe_best = score.sort_values(["fpe", "n_params"], kind="stable", na_position="last").index[0]
+    naic_best = score.sort_values(["naic", "n_params"], kind="stable", na_position="last").index[0]
+    return {
+        "selected": _structure_at(info, best, names),
+        "fpe_min": _structure_at(info, fpe_best, names),
+        "naic_min": _structure_at(info, naic_best, names),
+    }
+
+
+def summary_table(table: pd.DataFrame) -> pd.DataFrame:
+    """
+    Per structure, the means over outputs of FPE, nAIC and the simulation test FIT.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table from :func:`order_search`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``structure`` (the study's label, e.g. ``"(2,2,0)"``), ``na``, ``nb``, ``nk``,
+        ``nk_<input>``, ``n_params`` (per output), ``fpe`` [unit²], ``naic`` [-],
+        ``fit_sim_test`` [%], sorted like the study's Table 2: best mean simulation FIT first
+        (then fewer parameters). A structure that failed for an output has NaN means and
+        comes last.
+    """
+    _check_table(table)
+    names = _input_names(table)
+    info = _structures(table)
+    values = table[[*_KEY, "fpe", "naic", "fit_sim_test"]]
+    grouped = values.groupby(_KEY, sort=True)
+    counts = grouped.size()
+    means = grouped.sum(min_count=1).div(counts, axis=0)
+    # A NaN anywhere in a group makes its mean NaN: a partial mean would flatter a failure.
+    means[grouped.count().lt(counts, axis=0)] = np.nan
+    out = info.join(means).reset_index()
+    out.insert(
+        0,
+        "structure",
+        [_structure_at(info, tuple(k), names).label for k in out[_KEY].itertuples(index=False)],
+    )
+    out = out.sort_values(
+        ["fit_sim_test", "n_params"], ascending=[False, True], na_position="last", kind="stable"
+    )
+    return out.reset_index(drop=True)

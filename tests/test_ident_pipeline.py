@@ -1,0 +1,102 @@
+"""The identification study on the plant: excitation, pipeline, and ``hvaclab identify``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hvaclab.cli import EXIT_BAD_INPUT, main
+from hvaclab.errors import ConfigError
+from hvaclab.ident import load_model
+from hvaclab.ident.excitation import OUTPUTS, excitation, identification_data
+from hvaclab.ident.pipeline import identify
+
+
+@pytest.mark.parametrize("signal", ["step", "prbs", "multilevel"])
+def test_excitation_signals_are_feasible_commands_switching_on_the_sample_grid(signal):
+    u = excitation(signal, 288, 600.0, seed=4)
+    assert u.shape == (288,)
+    assert np.all((u == 0.0) | ((u >= 0.23) & (u <= 1.0)))
+    if signal == "step":
+        assert set(np.unique(u)) == {0.23, 1.0}
+    else:
+        assert len(np.unique(u)) >= 2
+    with pytest.raises(ConfigError, match="unknown excitation"):
+        excitation("sine", 10, 600.0)
+
+
+def test_identification_data_sampling_convention():
+    data = identification_data("prbs", 600.0, seed=1)
+    assert list(data.columns) == ["speed", "temp_out", *OUTPUTS]
+    assert len(data) == 288
+    np.testing.assert_allclose(np.diff(data.index.to_numpy()), 600.0)
+    with pytest.raises(ConfigError, match="multiple of the plant step"):
+        identification_data("step", 605.0)
+
+
+@pytest.fixture(scope="module")
+def study():
+    return identify()  # the study's setting: full-amplitude step, 600 s, 70/30
+
+
+def test_chosen_model_meets_the_study_claim_on_the_default_plant(study):
+    # The study's claim (seed section 3.2): simulation FIT on the test part above 90 % for the
+    # indoor temperature and the electrical power.
+    assert study.fit_test_pct["temp_in"] >= 90.0
+    assert study.fit_test_pct["power_elec"] >= 90.0
+    assert set(study.fit_test_pct) == set(OUTPUTS)
+
+
+def test_reported_fit_is_the_fit_of_the_saved_model(study):
+    # The FIT in the table comes from order_search; recompute it from the final models.
+    from hvaclab.ident.metrics import fit_percent
+
+    pred = study.predictions()
+    for name in OUTPUTS:
+        measured = study.data[name].to_numpy()[study.n_train :]
+        assert fit_percent(measured, pred[name].to_numpy()) == pytest.approx(
+            study.fit_test_pct[name], abs=1e-9
+        )
+
+
+def test_state_space_reproduces_the_arx_models_on_the_data(study):
+    # Simulating the stacked state space from rest equals simulating every ARX model from
+    # rest (the conversion is exact; 1e-8 relative to the signal size).
+    u = study.data["speed"].to_numpy()
+    d = study.data["temp_out"].to_numpy()
+    y_ss = study.system.simulate(u, d)
+    inputs = np.column_stack([u, d])
+    for j, name in enumerate(OUTPUTS):
+        y_arx = study.models[name].simulate(inputs)
+        scale = np.abs(y_arx).max()
+        np.testing.assert_allclose(y_ss[:, j], y_arx, rtol=0, atol=1e-8 * scale)
+
+
+def test_identify_command_writes_orders_model_and_figures(tmp_path):
+    assert main(["identify", "--out", str(tmp_path)]) == 0
+    model = json.loads((tmp_path / "model.json").read_text())
+    for key in ("sample_time", "orders", "fit_test_pct", "A", "B", "E", "C", "D"):
+        assert key in model
+    assert model["sample_time"] == 600.0
+    assert set(model["orders"]) == set(OUTPUTS)
+    system, _ = load_model(tmp_path / "model.json")
+    assert system.output_names == OUTPUTS
+    rows = (tmp_path / "orders.csv").read_text().strip().splitlines()
+    assert len(rows) - 1 == 5 * 48  # every output x structure
+    for name in ("data", "criteria", "predictions"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["--signal", "chirp"], ["--train-fraction", "1.5"], ["--sample-time", "0"],
+     ["--sample-time", "605"]],
+)  # fmt: skip
+def test_identify_bad_options_are_one_error_line(args, tmp_path, capsys):
+    status = main(["identify", *args, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == EXIT_BAD_INPUT
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert not (tmp_path / "o").exists()
