@@ -161,6 +161,7 @@ def check_controller(controller: Controller, *, n_steps: int = 300, seed: int = 
                 "power_elec": 500.0,
                 "speed": 0.5,
                 "running": True,
+                "command": 0.5,
             }
             fc = Forecast(
                 time=float(times[k]),

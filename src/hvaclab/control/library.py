@@ -18,3 +18,19 @@ register("on-off", OnOff)
 register("pi-hysteresis", PI)
 register("pi-variable-setpoint", _pi_variable)
 register("pi-variable-setpoint-gradient", _pi_variable_gradient)
+
+
+def _mpc(**settings):
+    from hvaclab.control.mpc import make_mpc
+
+    return make_mpc(**settings)
+
+
+def _mpc_gradient(delta: float = 1.0, **settings):
+    from hvaclab.control.mpc import make_mpc
+
+    return GradientShutdown(make_mpc(**settings), delta=delta)
+
+
+register("mpc", _mpc)
+register("mpc-gradient", _mpc_gradient)

@@ -286,6 +286,7 @@ class Plant:
             )
         }
         self._last_power_elec = self.heat_pump.power_controls
+        self._last_command = 0.0
         return self.observe()
 
     # -- stepping -------------------------------------------------------------------------
@@ -309,7 +310,9 @@ class Plant:
         dict
             ``time`` [s], ``temp_in`` [°C], ``hum_ratio_in`` [kg/kg], ``temp_out`` [°C] (at the
             current step), ``power_elec`` [W] (average over the last step), ``speed`` [-]
-            (actual over maximum), ``running`` (bool).
+            (actual speed in command units: 0.23 at 30 rps, 1 at 120 rps), ``running`` (bool),
+            ``command`` [-] (the command applied over the last step: what a controller wrapped
+            by an override such as the gradient rule really sent).
         """
         k = min(self.k, self.n_steps - 1)
         return {
@@ -320,6 +323,7 @@ class Plant:
             "power_elec": self._last_power_elec,
             "speed": float(speed_to_command(self._speed, self.heat_pump)),
             "running": self._speed > 0.0,
+            "command": self._last_command,
         }
 
     def step(self, command: float) -> dict:
@@ -479,6 +483,7 @@ class Plant:
         self._last_stop, self._starts = last_stop, starts
         self.k = k
         if k > 0:
+            self._last_command = log_u[k - 1]
             fans = float(fan_power(log_n[k - 1], hp, log_fan[k - 1]))
             self._last_power_elec = log_pc[k - 1] + fans + hp.power_controls
 

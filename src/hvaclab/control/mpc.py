@@ -1,0 +1,388 @@
+r"""
+Model predictive control on the identified state-space model, with MATLAB's standard cost.
+
+The controller (seed section 5, Table 3; REFERENCE section 3) minimises over the moves
+:math:`z = [u(k|k) \dots u(k+p-1|k), \varepsilon]`
+
+.. math::
+
+    J = \sum_{i=1}^{p} \Big(\frac{w_y}{s_y}(r(k+i) - y(k+i))\Big)^2
+      + \sum_{i=0}^{p-1} \Big(\frac{w_u}{s_u}(u(k+i) - u_{target})\Big)^2
+      + \sum_{i=0}^{p-1} \Big(\frac{w_{\Delta u}}{s_u}(u(k+i) - u(k+i-1))\Big)^2
+      + \rho_\varepsilon \varepsilon^2
+
+subject to :math:`u_{min} \le u \le u_{max}` (hard), :math:`y_{min} - \varepsilon \le y(k+i)
+\le y_{max} + \varepsilon` (soft, one slack for the horizon) and :math:`\varepsilon \ge 0`,
+with the control horizon :math:`m` as MATLAB's blocking ``[1, ..., 1, p - m + 1]`` (``m = 1``:
+one move held over the horizon) and a full preview of the outdoor temperature and of the
+reference. The plant model is the identified :class:`~hvaclab.ident.statespace.StateSpaceModel`
+:math:`x^+ = A x + B u + E d`, :math:`y = C x + D u + F d`; a direct feedthrough ``D`` of the
+compressor command (ARX structures with nk = 0) enters the predictions exactly.
+
+Estimation: a steady-state Kalman filter on the model augmented with an integrating output
+disturbance on the measured indoor temperature (MATLAB's default, which makes the loop
+offset-free). Its measurement update uses the command applied over the last period (the
+observation's ``command``), so the estimate stays right when a wrapper overrides the move.
+
+The QP is condensed once (its Hessian and constraint matrix never change) and solved each
+period by DAQP, a dual active-set solver: only the linear term and the constraint bounds are
+updated. If the solver fails, the last move is held and the failure recorded.
+
+References
+----------
+.. [1] MathWorks, Model Predictive Control Toolbox: Optimization Problem (standard cost
+   function), and Controller State Estimation.
+.. [2] D. Arnström, A. Bemporad, D. Axehill, "A dual active-set solver for embedded quadratic
+   programming using recursive LDL' updates", IEEE TAC 67(8) (2022) 4362-4369.
+"""
+
+from __future__ import annotations
+
+import functools
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from hvaclab.control.base import COMMAND_MIN, ComfortBand, Controller, check_positive
+from hvaclab.errors import ConfigError, ModelFileError
+
+#: Stand-in for an infinite bound in the QP. [-]
+_INF = 1e30
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """Settings of the MPC; the defaults are the study's Table 3."""
+
+    sample_time: float = 600.0
+    """Control period; must equal the model's sample time. [s]"""
+    prediction_horizon: int = 5
+    """Prediction horizon p. [samples]"""
+    control_horizon: int = 1
+    """Control horizon m (free moves; the last is held to the end of the horizon). [samples]"""
+    weight_output: float = 0.7
+    """Weight on the indoor-temperature tracking error (enters squared). [1/K]"""
+    weight_mv: float = 10.0
+    """Weight on the command's distance to ``mv_target`` (enters squared). [-]"""
+    weight_mv_rate: float = 0.15
+    """Weight on command changes (enters squared). [-]"""
+    mv_min: float = COMMAND_MIN
+    """Lower command limit (hard). [-]"""
+    mv_max: float = 1.0
+    """Upper command limit (hard). [-]"""
+    mv_target: float = 0.0
+    """Command the MV term pulls toward (MATLAB's nominal value, 0 here). [-]"""
+    output_scale: float = 1.0
+    """Scale factor of the indoor temperature. [K]"""
+    mv_scale: float = 1.0
+    """Scale factor of the command. [-]"""
+    setpoint: float = 26.0
+    """Reference of the indoor temperature over the horizon. [°C]"""
+    band: ComfortBand | None = field(default_factory=ComfortBand)
+    """Soft bounds on the indoor temperature (None: unbounded, MATLAB's default). hvaclab's
+    default is the comfort band: an MPC should know where comfort ends."""
+    slack_weight: float = 1e5
+    """Weight of the squared slack of the soft output bounds (absolute, as MATLAB's). [-]"""
+    noise_measurement: float = 0.05**2
+    """Variance of the temperature measurement noise (Kalman filter). [K2]"""
+    noise_disturbance: float = 0.05**2
+    """Variance per period of the integrated output disturbance (Kalman filter). [K2]"""
+    noise_state: float = 1e-6
+    """Variance per period of the model states' process noise (Kalman filter). [-]"""
+
+    def __post_init__(self):
+        check_positive("sample_time", self.sample_time)
+        for name in ("prediction_horizon", "control_horizon"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"mpc.{name} must be a positive integer, got {value!r}")
+        if self.control_horizon > self.prediction_horizon:
+            raise ConfigError(
+                f"mpc.control_horizon ({self.control_horizon}) exceeds the prediction horizon "
+                f"({self.prediction_horizon})"
+            )
+        for name in ("weight_output", "weight_mv", "weight_mv_rate"):
+            check_positive(f"mpc.{name}", getattr(self, name), allow_zero=True)
+        for name in ("output_scale", "mv_scale", "slack_weight", "noise_measurement",
+                     "noise_disturbance"):  # fmt: skip
+            check_positive(f"mpc.{name}", getattr(self, name))
+        check_positive("mpc.noise_state", self.noise_state, allow_zero=True)
+        if not 0.0 <= self.mv_min < self.mv_max <= 1.0:
+            raise ConfigError(f"mpc MV limits {self.mv_min}..{self.mv_max} must lie in [0, 1]")
+        if self.weight_output == 0.0 and self.weight_mv == 0.0 and self.weight_mv_rate == 0.0:
+            raise ConfigError("mpc weights are all zero: the problem has no objective")
+
+
+class MPC(Controller):
+    """
+    Linear MPC of the indoor temperature on an identified model (see the module notes).
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        Identified model with the compressor command as its only manipulated input, the
+        outdoor temperature as its only disturbance and ``temp_in`` among its outputs.
+    settings : MpcSettings, optional
+        Default: the study's Table 3.
+    """
+
+    id = "mpc"
+
+    def __init__(self, model, settings: MpcSettings | None = None):
+        self.settings = settings or MpcSettings()
+        _check_model(model, self.settings)
+        self.model = model
+        self.sample_time = self.settings.sample_time
+        self.horizon = self.settings.prediction_horizon
+        self._build()
+        self.reset()
+
+    # -- construction (once) --------------------------------------------------------------
+
+    def _build(self):
+        s, m = self.settings, self.model
+        p, mc = s.prediction_horizon, s.control_horizon
+        row = m.output_names.index("temp_in")
+        a, b, e = np.asarray(m.A), np.asarray(m.B)[:, :1], np.asarray(m.E)[:, :1]
+        c, d_u, d_d = np.asarray(m.C)[row], float(m.D[row, 0]), float(m.F[row, 0])
+        n = a.shape[0]
+        self._a, self._b, self._e, self._c = a, b[:, 0], e[:, 0], c
+        self._d_u, self._d_d = d_u, d_d
+        # Predictions of the controlled output at k+1..k+p as affine functions of
+        # x(k), u(k..k+p) and d(k..k+p): Y = Sx x + Su U + Sd Dv (+ the disturbance w).
+        powers = [np.eye(n)]
+        for _ in range(p):
+            powers.append(a @ powers[-1])
+        sx = np.array([c @ powers[i] for i in range(1, p + 1)])
+        su = np.zeros((p, p + 1))
+        sd = np.zeros((p, p + 1))
+        for i in range(1, p + 1):
+            for j in range(i):
+                gain = c @ powers[i - 1 - j]
+                su[i - 1, j] = gain @ b[:, 0]
+                sd[i - 1, j] = gain @ e[:, 0]
+            su[i - 1, i] += d_u
+            sd[i - 1, i] += d_d
+        # Blocking: u(k+i) = v[min(i, m-1)], and u(k+p) (feedthrough at the last step) holds.
+        blocking = np.zeros((p + 1, mc))
+        for i in range(p + 1):
+            blocking[i, min(i, mc - 1)] = 1.0
+        self._sx, self._sd = sx, sd
+        self._suv = su @ blocking  # (p, m)
+        moves = blocking[:p]  # u(k..k+p-1)
+        diff = moves - np.vstack([np.zeros((1, mc)), moves[:-1]])  # u(k+i) - u(k+i-1)
+        wy = s.weight_output / s.output_scale
+        wu = s.weight_mv / s.mv_scale
+        wdu = s.weight_mv_rate / s.mv_scale
+        nz = mc + 1
+        # Least-squares form J = ||G z - h||^2 with z = [v, eps].
+        g = np.zeros((3 * p + 1, nz))
+        g[:p, :mc] = wy * self._suv
+        g[p : 2 * p, :mc] = wu * moves
+        g[2 * p : 3 * p, :mc] = wdu * diff
+        g[3 * p, mc] = np.sqrt(s.slack_weight)
+        self._g = g
+        self._weights = (wy, wu, wdu)
+        self._hessian = 2.0 * g.T @ g
+        self._f_from_h = -2.0 * g.T
+        # Soft output bounds: +-(Suv v) - eps <= ...; none if no band.
+        if s.band is not None:
+            upper = np.hstack([self._suv, -np.ones((p, 1))])
+            lower = np.hstack([-self._suv, -np.ones((p, 1))])
+            self._a_ineq = np.vstack([upper, lower])
+        else:
+            self._a_ineq = np.zeros((0, nz))
+        self._lower = np.concatenate(
+            [np.full(mc, s.mv_min), [0.0], np.full(self._a_ineq.shape[0], -_INF)]
+        )
+        self._upper = np.concatenate(
+            [np.full(mc, s.mv_max), [_INF], np.zeros(self._a_ineq.shape[0])]
+        )
+        self._sense = np.zeros(self._lower.size, dtype=np.int32)
+        self._build_estimator()
+
+    def _build_estimator(self):
+        s = self.settings
+        n = self._a.shape[0]
+        # Augmented model [x; w], w an integrating disturbance on the measured temperature.
+        aa = np.zeros((n + 1, n + 1))
+        aa[:n, :n] = self._a
+        aa[n, n] = 1.0
+        ca = np.concatenate([self._c, [1.0]])[None, :]
+        q = np.diag(np.concatenate([np.full(n, s.noise_state), [s.noise_disturbance]]))
+        r = np.array([[s.noise_measurement]])
+        p_prior = scipy.linalg.solve_discrete_are(aa.T, ca.T, q, r)
+        self._kalman = (p_prior @ ca.T / (ca @ p_prior @ ca.T + r)).ravel()  # current form
+        self._aa, self._ca = aa, ca.ravel()
+
+    # -- protocol -------------------------------------------------------------------------
+
+    def reset(self, *, seed=None):
+        n = self._a.shape[0]
+        self._xa = None  # prior estimate [x; w], set from the first measurement
+        self._u_prev = 0.0
+        self._d_prev = 0.0
+        self._info = {"qp_status": 0.0, "slack": 0.0, "iterations": 0.0, "predicted": 0.0,
+                      "disturbance": 0.0, "solve_us": 0.0}  # fmt: skip
+        self._n = n
+
+    def _initial_estimate(self, temp_in, u, d):
+        # The model's steady state at the current input, and an output disturbance that
+        # makes it match the first measurement.
+        n = self._n
+        # lstsq: an identified model may have a pole at or beyond 1 (then any consistent x).
+        x = np.linalg.lstsq(np.eye(n) - self._a, self._b * u + self._e * d, rcond=None)[0]
+        w = temp_in - (self._c @ x + self._d_u * u + self._d_d * d)
+        return np.concatenate([x, [w]])
+
+    def estimate(self, observation, d_now: float) -> np.ndarray:
+        """Measurement update with the indoor temperature; returns the filtered [x; w]."""
+        u_applied = float(observation.get("command", self._u_prev))
+        y = observation["temp_in"]
+        if self._xa is None:
+            self._xa = self._initial_estimate(y, u_applied, d_now)
+        else:
+            # Time update over the last period with what was really applied.
+            n = self._n
+            x, w = self._xa[:n], self._xa[n]
+            x = self._a @ x + self._b * u_applied + self._e * self._d_prev
+            self._xa = np.concatenate([x, [w]])
+        predicted = self._ca @ self._xa + self._d_u * u_applied + self._d_d * d_now
+        self._xa = self._xa + self._kalman * (y - predicted)
+        self._u_prev = u_applied
+        self._d_prev = d_now
+        return self._xa
+
+    def qp(self, xa: np.ndarray, d: np.ndarray, reference: np.ndarray, u_prev: float):
+        """
+        The condensed QP at an estimate: ``0.5 z'Hz + f'z``, ``lower <= [z; A z] <= upper``.
+
+        Parameters
+        ----------
+        xa : ndarray
+            Filtered [x; w].
+        d : ndarray
+            Outdoor temperature at k..k+p. [°C]
+        reference : ndarray
+            Reference at k+1..k+p. [°C]
+        u_prev : float
+            Command applied over the last period. [-]
+
+        Returns
+        -------
+        H, f, A, lower, upper : ndarray
+        """
+        s = self.settings
+        p = s.prediction_horizon
+        n = self._n
+        free = self._sx @ xa[:n] + self._sd @ d + xa[n]  # Y with all moves at zero
+        wy, wu, wdu = self._weights
+        h = np.zeros(3 * p + 1)
+        h[:p] = wy * (reference - free)
+        h[p : 2 * p] = wu * s.mv_target
+        h[2 * p] = wdu * u_prev
+        f = self._f_from_h @ h
+        upper, lower = self._upper.copy(), self._lower
+        mc = s.control_horizon
+        if s.band is not None:
+            upper[mc + 1 : mc + 1 + p] = s.band.upper - free
+            upper[mc + 1 + p :] = free - s.band.lower
+        return self._hessian, f, self._a_ineq, lower, upper
+
+    def step(self, observation, forecast):
+        import daqp
+
+        s = self.settings
+        p = s.prediction_horizon
+        d = np.asarray(forecast.temp_out[: p + 1], dtype=float)
+        if d.size < p + 1:  # a short forecast: hold its last value
+            d = np.concatenate([d, np.full(p + 1 - d.size, d[-1])])
+        start = _time.perf_counter()
+        xa = self.estimate(observation, float(d[0]))
+        reference = np.full(p, s.setpoint)
+        hessian, f, a_ineq, lower, upper = self.qp(xa, d, reference, self._u_prev)
+        z, _, status, info = daqp.solve(hessian, f, a_ineq, upper, lower, self._sense)
+        if status >= 1:
+            u = float(min(max(z[0], s.mv_min), s.mv_max))
+            slack = float(z[-1])
+        else:  # solver failure: hold the last move, record it
+            u, slack = self._u_prev if self._u_prev > 0 else s.mv_min, float("nan")
+        elapsed = _time.perf_counter() - start
+        n = self._n
+        predicted = float(self._sx[0] @ xa[:n] + self._sd[0] @ d + xa[n] + self._suv[0] @ z[:-1])
+        self._info = {
+            "qp_status": float(status),
+            "slack": 0.0 if not np.isfinite(slack) else slack,
+            "iterations": float(info.get("iterations", 0)) if isinstance(info, dict) else 0.0,
+            "predicted": predicted,
+            "disturbance": float(xa[n]),
+            "solve_us": 1e6 * elapsed,
+        }
+        return u
+
+    def info(self):
+        return dict(self._info)
+
+
+def _check_model(model, settings: MpcSettings) -> None:
+    from hvaclab.ident.statespace import StateSpaceModel
+
+    if not isinstance(model, StateSpaceModel):
+        raise ConfigError("the MPC needs an identified StateSpaceModel (hvaclab identify)")
+    if "temp_in" not in model.output_names:
+        raise ModelFileError(
+            f"the MPC model has no temp_in output (outputs: {model.output_names})"
+        )
+    if len(model.input_names) != 1 or len(model.disturbance_names) != 1:
+        raise ModelFileError(
+            "the MPC model must have one manipulated input (the compressor command) and one "
+            f"disturbance (the outdoor temperature); it has inputs {model.input_names} and "
+            f"disturbances {model.disturbance_names}"
+        )
+    if model.input_names[0] not in ("speed", "command"):
+        raise ModelFileError(
+            f"the MPC model's manipulated input is {model.input_names[0]!r}; expected 'speed'"
+        )
+    if model.disturbance_names[0] != "temp_out":
+        raise ModelFileError(
+            f"the MPC model's disturbance is {model.disturbance_names[0]!r}; expected 'temp_out'"
+        )
+    if abs(model.sample_time - settings.sample_time) > 1e-9:
+        raise ConfigError(
+            f"the model was identified at {model.sample_time:g} s but the MPC samples at "
+            f"{settings.sample_time:g} s"
+        )
+
+
+@functools.lru_cache(maxsize=4)
+def default_model(signal: str = "prbs", sample_time: float = 600.0):
+    """The model the MPC identifies on the fly (default plant), cached for the process."""
+    from hvaclab.ident.pipeline import identify
+
+    return identify(signal=signal, sample_time=sample_time).system
+
+
+def make_mpc(model=None, **settings) -> MPC:
+    """
+    An MPC from a model (a StateSpaceModel, a ``model.json`` path, or None to identify one on
+    the default plant) and settings (fields of :class:`MpcSettings`).
+    """
+    from hvaclab.ident.model_io import load_model
+
+    if isinstance(model, str) or hasattr(model, "__fspath__"):
+        model, _ = load_model(model)
+    if model is None:
+        model = default_model(sample_time=settings.get("sample_time", 600.0))
+    unknown = set(settings) - {f.name for f in dataclass_fields(MpcSettings)}
+    if unknown:
+        raise ConfigError(f"unknown MPC setting(s) {sorted(unknown)}")
+    return MPC(model, MpcSettings(**settings))
+
+
+def dataclass_fields(cls):
+    """The dataclass fields of a settings class."""
+    import dataclasses
+
+    return dataclasses.fields(cls)
