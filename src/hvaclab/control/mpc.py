@@ -291,9 +291,26 @@ class MPC(Controller):
             upper[mc + 1 + p :] = free - s.band.lower
         return self._hessian, f, self._a_ineq, lower, upper
 
-    def step(self, observation, forecast):
+    def optimal_moves(self, xa, d, reference, u_prev):
+        """
+        Solve the QP at an estimate (see :meth:`qp`).
+
+        Returns
+        -------
+        z : ndarray
+            Optimal free moves and slack [v_1 .. v_m, eps].
+        status : int
+            DAQP's exit flag (>= 1: solved).
+        info : dict
+            DAQP's information (iterations, solve time).
+        """
         import daqp
 
+        hessian, f, a_ineq, lower, upper = self.qp(xa, d, reference, u_prev)
+        z, _, status, info = daqp.solve(hessian, f, a_ineq, upper, lower, self._sense)
+        return np.asarray(z), int(status), info
+
+    def step(self, observation, forecast):
         s = self.settings
         p = s.prediction_horizon
         d = np.asarray(forecast.temp_out[: p + 1], dtype=float)
@@ -302,8 +319,7 @@ class MPC(Controller):
         start = _time.perf_counter()
         xa = self.estimate(observation, float(d[0]))
         reference = np.full(p, s.setpoint)
-        hessian, f, a_ineq, lower, upper = self.qp(xa, d, reference, self._u_prev)
-        z, _, status, info = daqp.solve(hessian, f, a_ineq, upper, lower, self._sense)
+        z, status, info = self.optimal_moves(xa, d, reference, self._u_prev)
         if status >= 1:
             u = float(min(max(z[0], s.mv_min), s.mv_max))
             slack = float(z[-1])

@@ -1,0 +1,204 @@
+"""The MPC: oracle tests against an independent cvxpy formulation, theory, and bad settings."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hvaclab.control import check_controller
+from hvaclab.control.base import ComfortBand
+from hvaclab.control.mpc import MPC, MpcSettings, default_model, make_mpc
+from hvaclab.errors import ConfigError, ModelFileError
+from hvaclab.ident.statespace import StateSpaceModel
+from hvaclab.sim import Forecast, run_closed_loop
+
+cp = pytest.importorskip("cvxpy")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return default_model()  # identified on the default plant (PRBS, 600 s)
+
+
+def _cvxpy_first_move(model, s: MpcSettings, xa, d, reference, u_prev):
+    """The same MPC problem written from its definition, with explicit states (no condensing).
+
+    Conventions shared with hvaclab's MPC (REFERENCE section 3): outputs at k+1..k+p, moves at
+    k..k+p-1, blocking [1, ..., 1, p-m+1], the feedthrough at k+p sees the held last move,
+    the integrating disturbance w adds to the indoor temperature, one slack for the horizon.
+    """
+    p, m = s.prediction_horizon, s.control_horizon
+    row = model.output_names.index("temp_in")
+    a, b, e = np.asarray(model.A), np.asarray(model.B)[:, 0], np.asarray(model.E)[:, 0]
+    c, du, dd = np.asarray(model.C)[row], model.D[row, 0], model.F[row, 0]
+    n = a.shape[0]
+    v = cp.Variable(m)
+    eps = cp.Variable()
+    u = [v[min(i, m - 1)] for i in range(p + 1)]
+    x = [xa[:n]]
+    for i in range(p):
+        x.append(a @ x[-1] + b * u[i] + e * d[i])
+    y = [c @ x[i] + du * u[i] + dd * d[i] + xa[n] for i in range(1, p + 1)]
+    wy, wu, wdu = s.weight_output / s.output_scale, s.weight_mv / s.mv_scale, s.weight_mv_rate
+    cost = sum(cp.square(wy * (reference[i - 1] - y[i - 1])) for i in range(1, p + 1))
+    cost += sum(cp.square(wu * (u[i] - s.mv_target)) for i in range(p))
+    cost += sum(cp.square(wdu * (u[i] - (u_prev if i == 0 else u[i - 1]))) for i in range(p))
+    cost += s.slack_weight * cp.square(eps)
+    cons = [v >= s.mv_min, v <= s.mv_max, eps >= 0]
+    if s.band is not None:
+        cons += [yi <= s.band.upper + eps for yi in y] + [yi >= s.band.lower - eps for yi in y]
+    problem = cp.Problem(cp.Minimize(cost), cons)
+    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    return float(v.value[0]), float(eps.value)
+
+
+def _random_cases(model, mpc, n_cases, seed):
+    rng = np.random.default_rng(seed)
+    p = mpc.settings.prediction_horizon
+    n = mpc._n
+    for _ in range(n_cases):
+        # States near the model's steady states, with temperatures from cool to hot.
+        temp_out = rng.uniform(22.0, 40.0)
+        u0 = rng.uniform(0.23, 1.0)
+        x = mpc._initial_estimate(0.0, u0, temp_out)[:n]
+        y0 = mpc._c @ x + mpc._d_u * u0 + mpc._d_d * temp_out
+        w = rng.uniform(22.0, 30.0) - y0  # the disturbance sets the indoor temperature
+        xa = np.concatenate([x + rng.normal(0, 0.05 * (np.abs(x) + 1e-3)), [w]])
+        d = temp_out + np.cumsum(rng.normal(0, 0.5, p + 1))
+        yield xa, d, np.full(p, mpc.settings.setpoint), rng.uniform(0.0, 1.0)
+
+
+@pytest.mark.parametrize("control_horizon", [1, 3])
+def test_first_move_equals_an_independent_cvxpy_formulation(model, control_horizon):
+    # 200 random states and forecasts, with and without active soft constraints. 1e-6 on the
+    # move: DAQP is exact (active set); Clarabel is run to 1e-12.
+    s = MpcSettings(control_horizon=control_horizon)
+    mpc = MPC(model, s)
+    slack_active = 0
+    for xa, d, ref, u_prev in _random_cases(model, mpc, 100, seed=control_horizon):
+        z, status, _ = mpc.optimal_moves(xa, d, ref, u_prev)
+        assert status >= 1
+        u_ref, eps_ref = _cvxpy_first_move(model, s, xa, d, ref, u_prev)
+        assert z[0] == pytest.approx(u_ref, abs=1e-6)
+        assert z[-1] == pytest.approx(eps_ref, abs=1e-5)
+        slack_active += z[-1] > 1e-6
+    assert 10 <= slack_active <= 90  # both regimes were exercised
+
+
+def test_unconstrained_mpc_equals_the_closed_form_least_squares_solution(model):
+    # With no bounds in play and m = p, the optimum is the least-squares solution of the
+    # stacked cost, built here from the model's simulated responses (independent of the MPC's
+    # condensing): y = y_free + G u.
+    p = 6
+    s = MpcSettings(prediction_horizon=p, control_horizon=p, band=None, mv_min=0.0, mv_max=1.0,
+                    weight_mv=1.0, mv_target=0.5)  # fmt: skip
+    mpc = MPC(model, s)
+    row = model.output_names.index("temp_in")
+    n = mpc._n
+    checked = 0
+
+    def predict(u_seq, xa, d):
+        u_full = np.append(u_seq, u_seq[-1])
+        y = model.simulate(u_full, d, x0=xa[:n])[:, row] + xa[n]
+        return y[1:]
+
+    for xa, d, ref, u_prev in _random_cases(model, mpc, 200, seed=7):
+        free = predict(np.zeros(p), xa, d)
+        g = np.column_stack([predict(np.eye(p)[j], xa, d) - free for j in range(p)])
+        wy, wu, wdu = s.weight_output, s.weight_mv, s.weight_mv_rate
+        diff = np.eye(p) - np.eye(p, k=-1)
+        lhs = np.vstack([wy * g, wu * np.eye(p), wdu * diff])
+        rhs = np.concatenate([wy * (ref - free), np.full(p, wu * s.mv_target),
+                              wdu * np.eye(p)[0] * u_prev])  # fmt: skip
+        u_star = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+        if not np.all((u_star > 1e-3) & (u_star < 1 - 1e-3)):
+            continue  # a bound would bind: not the unconstrained case
+        z, _, _ = mpc.optimal_moves(xa, d, ref, u_prev)
+        np.testing.assert_allclose(z[:p], u_star, atol=1e-7)
+        checked += 1
+    assert checked >= 10
+
+
+def test_estimator_is_offset_free(model):
+    # Feed the MPC measurements from its own model plus a constant bias of +1.5 K: the
+    # integrating disturbance converges to the bias (steady-state Kalman filter).
+    mpc = MPC(model)
+    n, row = mpc._n, model.output_names.index("temp_in")
+    x = mpc._initial_estimate(0.0, 0.5, 30.0)[:n]
+    for _ in range(200):
+        y = float(model.C[row] @ x + model.D[row, 0] * 0.5 + model.F[row, 0] * 30.0) + 1.5
+        xa = mpc.estimate({"temp_in": y, "command": 0.5}, 30.0)
+        x = model.A @ x + model.B[:, 0] * 0.5 + model.E[:, 0] * 30.0
+    offset = xa[n] - mpc._initial_estimate(y - 1.5, 0.5, 30.0)[n]
+    assert offset == pytest.approx(1.5, abs=1e-3)
+
+
+def test_solver_failure_holds_the_last_move(model, monkeypatch):
+    mpc = MPC(model)
+    fc = Forecast(time=0.0, step=600.0, temp_out=np.full(6, 35.0), ghi=np.zeros(6))
+    first = mpc.step({"temp_in": 27.0, "command": 0.6}, fc)
+    assert mpc.info()["qp_status"] >= 1
+
+    def broken(*args, **kwargs):
+        return np.full(2, np.nan), np.nan, -1, {}
+
+    import daqp
+
+    monkeypatch.setattr(daqp, "solve", broken)
+    held = mpc.step({"temp_in": 27.0, "command": first}, fc)
+    assert held == pytest.approx(first)
+    assert mpc.info()["qp_status"] == -1.0
+
+
+def test_mpc_passes_the_contract_checker(model):
+    check_controller(MPC(model))
+
+
+def test_mpc_runs_on_the_plant_within_the_comfort_band_on_average(model):
+    run = run_closed_loop(MPC(model))
+    ts = run.plant.timeseries
+    assert 24.0 <= ts["temp_in"].mean() <= 27.0
+    # The soft upper bound holds in the afternoons (0.2 K: model error, one period's lag).
+    assert ts["temp_in"].max() <= 27.0 + 0.2
+    assert set(run.controller_log["qp_status"]) == {1.0}
+    summary = run.summary()
+    assert summary["solve_time_us_p50"] > 0
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"weight_output": -0.7}, "weight_output"),
+        ({"weight_mv_rate": float("nan")}, "weight_mv_rate"),
+        ({"prediction_horizon": 0}, "prediction_horizon"),
+        ({"control_horizon": 6}, "control_horizon"),
+        ({"prediction_horizon": 2.5}, "prediction_horizon"),
+        ({"mv_min": 0.8, "mv_max": 0.5}, "MV limits"),
+        ({"slack_weight": 0.0}, "slack_weight"),
+        ({"weight_output": 0.0, "weight_mv": 0.0, "weight_mv_rate": 0.0}, "all zero"),
+    ],
+)
+def test_bad_settings_are_clear_errors(changes, match):
+    with pytest.raises(ConfigError, match=match):
+        dataclasses.replace(MpcSettings(), **changes)
+
+
+def test_models_with_the_wrong_signals_are_rejected(model):
+    wrong_disturbance = dataclasses.replace(model, disturbance_names=("ghi",))
+    with pytest.raises(ModelFileError, match="temp_out"):
+        MPC(wrong_disturbance)
+    no_temperature = dataclasses.replace(
+        model, output_names=tuple(n.replace("temp_in", "temp_x") for n in model.output_names)
+    )
+    with pytest.raises(ModelFileError, match="temp_in"):
+        MPC(no_temperature)
+    with pytest.raises(ConfigError, match="600 s"):
+        MPC(model, MpcSettings(sample_time=300.0))
+    with pytest.raises(ConfigError, match="unknown MPC setting"):
+        make_mpc(model, horizon=5)
+    with pytest.raises(ConfigError):
+        MPC("model.json")
+    assert isinstance(model, StateSpaceModel)
+    assert ComfortBand() == MpcSettings().band
