@@ -43,9 +43,9 @@ import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 from hvaclab.control.base import COMMAND_MIN, ComfortBand, Controller, check_positive
+from hvaclab.control.estimator import OutputDisturbanceKalman
 from hvaclab.errors import ConfigError, ModelFileError
 
 #: Stand-in for an infinite bound in the QP. [-]
@@ -205,55 +205,28 @@ class MPC(Controller):
 
     def _build_estimator(self):
         s = self.settings
-        n = self._a.shape[0]
-        # Augmented model [x; w], w an integrating disturbance on the measured temperature.
-        aa = np.zeros((n + 1, n + 1))
-        aa[:n, :n] = self._a
-        aa[n, n] = 1.0
-        ca = np.concatenate([self._c, [1.0]])[None, :]
-        q = np.diag(np.concatenate([np.full(n, s.noise_state), [s.noise_disturbance]]))
-        r = np.array([[s.noise_measurement]])
-        p_prior = scipy.linalg.solve_discrete_are(aa.T, ca.T, q, r)
-        self._kalman = (p_prior @ ca.T / (ca @ p_prior @ ca.T + r)).ravel()  # current form
-        self._aa, self._ca = aa, ca.ravel()
+        self._estimator = OutputDisturbanceKalman(
+            self._a, self._b[:, None], self._e, self._c, [self._d_u], self._d_d,
+            noise_state=s.noise_state, noise_disturbance=s.noise_disturbance,
+            noise_measurement=s.noise_measurement,
+        )  # fmt: skip
 
     # -- protocol -------------------------------------------------------------------------
 
     def reset(self, *, seed=None):
-        n = self._a.shape[0]
-        self._xa = None  # prior estimate [x; w], set from the first measurement
+        self._n = self._a.shape[0]
+        self._estimator.reset()
         self._u_prev = 0.0
-        self._d_prev = 0.0
         self._info = {"qp_status": 0.0, "slack": 0.0, "iterations": 0.0, "predicted": 0.0,
                       "disturbance": 0.0, "solve_us": 0.0}  # fmt: skip
-        self._n = n
 
     def _initial_estimate(self, temp_in, u, d):
-        # The model's steady state at the current input, and an output disturbance that
-        # makes it match the first measurement.
-        n = self._n
-        # lstsq: an identified model may have a pole at or beyond 1 (then any consistent x).
-        x = np.linalg.lstsq(np.eye(n) - self._a, self._b * u + self._e * d, rcond=None)[0]
-        w = temp_in - (self._c @ x + self._d_u * u + self._d_d * d)
-        return np.concatenate([x, [w]])
+        return self._estimator.steady_state(temp_in, [u], d)
 
     def estimate(self, observation, d_now: float) -> np.ndarray:
         """Measurement update with the indoor temperature; returns the filtered [x; w]."""
-        u_applied = float(observation.get("command", self._u_prev))
-        y = observation["temp_in"]
-        if self._xa is None:
-            self._xa = self._initial_estimate(y, u_applied, d_now)
-        else:
-            # Time update over the last period with what was really applied.
-            n = self._n
-            x, w = self._xa[:n], self._xa[n]
-            x = self._a @ x + self._b * u_applied + self._e * self._d_prev
-            self._xa = np.concatenate([x, [w]])
-        predicted = self._ca @ self._xa + self._d_u * u_applied + self._d_d * d_now
-        self._xa = self._xa + self._kalman * (y - predicted)
-        self._u_prev = u_applied
-        self._d_prev = d_now
-        return self._xa
+        self._u_prev = float(observation.get("command", self._u_prev))
+        return self._estimator.update(observation["temp_in"], [self._u_prev], d_now)
 
     def qp(self, xa: np.ndarray, d: np.ndarray, reference: np.ndarray, u_prev: float):
         """

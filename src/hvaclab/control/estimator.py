@@ -1,0 +1,101 @@
+"""
+State estimation for the model-based controllers: a steady-state Kalman filter on the
+identified model augmented with an integrating disturbance on the measured output.
+
+The augmented model is :math:`x^+ = A x + B u + E d`, :math:`w^+ = w` and
+:math:`y = C x + D u + F d + w` (MATLAB MPC's default output disturbance model: it makes the
+loop offset-free). The filter is in "current" form: at each period the prior is updated with
+the new measurement, then propagated with the inputs that were really applied.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+
+class OutputDisturbanceKalman:
+    """
+    Steady-state Kalman filter with an output integrator, for one measured output.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+        State matrix.
+    b : ndarray, shape (n, nu)
+        Manipulated-input matrix.
+    e : ndarray, shape (n,)
+        Disturbance (outdoor temperature) column.
+    c : ndarray, shape (n,)
+        Measured output row.
+    d_u : ndarray, shape (nu,)
+        Feedthrough of the manipulated inputs to the measured output.
+    d_d : float
+        Feedthrough of the disturbance.
+    noise_state, noise_disturbance, noise_measurement : float
+        Variances of the state noise, the integrated disturbance's increments and the
+        measurement noise (per period).
+    """
+
+    def __init__(self, a, b, e, c, d_u, d_d, *, noise_state, noise_disturbance, noise_measurement):
+        self.a = np.asarray(a, dtype=float)
+        self.b = np.atleast_2d(np.asarray(b, dtype=float).reshape(self.a.shape[0], -1))
+        self.e = np.asarray(e, dtype=float).ravel()
+        self.c = np.asarray(c, dtype=float).ravel()
+        self.d_u = np.atleast_1d(np.asarray(d_u, dtype=float))
+        self.d_d = float(d_d)
+        n = self.n = self.a.shape[0]
+        aa = np.zeros((n + 1, n + 1))
+        aa[:n, :n] = self.a
+        aa[n, n] = 1.0
+        ca = np.concatenate([self.c, [1.0]])[None, :]
+        q = np.diag(np.concatenate([np.full(n, noise_state), [noise_disturbance]]))
+        r = np.array([[noise_measurement]])
+        p_prior = scipy.linalg.solve_discrete_are(aa.T, ca.T, q, r)
+        self.gain = (p_prior @ ca.T / (ca @ p_prior @ ca.T + r)).ravel()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the estimate (the next measurement initialises it)."""
+        self.xa = None
+        self._u = np.zeros(self.b.shape[1])
+        self._d = 0.0
+
+    def steady_state(self, y: float, u, d: float) -> np.ndarray:
+        """[x; w]: the model's steady state at inputs ``u``, ``d`` with output ``y``."""
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        # lstsq: an identified model may have a pole at or beyond 1 (then any consistent x).
+        x = np.linalg.lstsq(np.eye(self.n) - self.a, self.b @ u + self.e * d, rcond=None)[0]
+        w = y - (self.c @ x + self.d_u @ u + self.d_d * d)
+        return np.concatenate([x, [w]])
+
+    def update(self, y: float, u, d: float) -> np.ndarray:
+        """
+        Propagate over the last period with the inputs applied then, and correct with ``y``.
+
+        Parameters
+        ----------
+        y : float
+            The measurement now.
+        u : array-like
+            Manipulated inputs applied over the last period (also used for the feedthrough of
+            the measurement, since the new move is not decided yet).
+        d : float
+            Disturbance now.
+
+        Returns
+        -------
+        ndarray
+            Filtered [x; w].
+        """
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        if self.xa is None:
+            self.xa = self.steady_state(y, u, d)
+        else:
+            n = self.n
+            x = self.a @ self.xa[:n] + self.b @ u + self.e * self._d
+            self.xa = np.concatenate([x, self.xa[n:]])
+        predicted = self.c @ self.xa[: self.n] + self.xa[self.n] + self.d_u @ u + self.d_d * d
+        self.xa = self.xa + self.gain * (y - predicted)
+        self._u, self._d = u, d
+        return self.xa
