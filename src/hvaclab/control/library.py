@@ -34,3 +34,12 @@ def _mpc_gradient(delta: float = 1.0, **settings):
 
 register("mpc", _mpc)
 register("mpc-gradient", _mpc_gradient)
+
+
+def _mpc_economic(**settings):
+    from hvaclab.control.economic import make_economic
+
+    return make_economic(**settings)
+
+
+register("mpc-economic", _mpc_economic)

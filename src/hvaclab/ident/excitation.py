@@ -96,6 +96,7 @@ def identification_data(
     *,
     plant=None,
     seed: int = 0,
+    off_probability: float = 0.0,
 ) -> pd.DataFrame:
     """
     Run the plant open loop under an excitation and sample it for identification.
@@ -110,6 +111,8 @@ def identification_data(
         Default: the default plant (Tirana, 48 h, 10 s).
     seed : int
         Seed of the random signals.
+    off_probability : float, default 0
+        For ``multilevel``: the share of holds spent off.
 
     Returns
     -------
@@ -131,7 +134,7 @@ def identification_data(
         )
     per_sample = round(ratio)
     n_samples = plant.n_steps // per_sample
-    u = excitation(signal, n_samples, sample_time, seed=seed)
+    u = excitation(signal, n_samples, sample_time, seed=seed, off_probability=off_probability)
     commands = np.repeat(u, per_sample)
     commands = np.concatenate([commands, np.full(plant.n_steps - commands.size, u[-1])])
     ts = plant.run(commands).timeseries.iloc[: n_samples * per_sample : per_sample]

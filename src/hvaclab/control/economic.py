@@ -1,0 +1,412 @@
+r"""
+``mpc-economic``: hvaclab's own MPC, which minimises electrical energy with the comfort band
+as a soft constraint and decides itself when the unit is off.
+
+The study's MPC keeps the compressor between 0.23 and 1 and needs an ad-hoc rule (the gradient
+shutdown) to switch it off. Here the command is semi-continuous,
+:math:`u \in \{0\} \cup [0.23, 1]`, written with one binary :math:`\delta` per free move,
+:math:`0.23\,\delta \le u \le \delta`, and the mixed-integer QP is solved by DAQP's
+branch and bound. The cost over the horizon is
+
+.. math::
+
+    J = \sum_i \Delta t\, \hat P(u_i, \delta_i, T_{out,i})
+      + \sum_i \big(\rho_1 s_i + \rho_2 s_i^2\big)
+      + w_{\Delta}\sum_i (u_i - u_{i-1})^2,
+
+with :math:`\hat P = \delta (p_0 + p_3 T_{out}) + p_1 u + p_2 u^2` a convex model of the
+electrical power identified from data (:math:`p_2 \ge 0`), and :math:`s_i \ge 0` the violation
+of the comfort band by the predicted indoor temperature at step :math:`i` (a soft constraint,
+priced in kWh per K h).
+
+The temperature model is identified like the study's (one MISO ARX, converted to state space)
+but with the running flag :math:`\delta` as an input beside the command: a compressor at
+minimum speed cools far more than a linear model through 0.23 and 0 would say, and the flag
+carries that step. The identification run uses multi-level random commands with off periods.
+"""
+
+from __future__ import annotations
+
+import functools
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hvaclab.control.base import COMMAND_MIN, ComfortBand, Controller, check_positive
+from hvaclab.control.estimator import OutputDisturbanceKalman
+from hvaclab.errors import ConfigError
+
+_INF = 1e30
+#: DAQP constraint flag for a binary constraint (one of its bounds must hold).
+_BINARY = 16
+#: Joules per kilowatt-hour, seconds per hour.
+_J_PER_KWH = 3.6e6
+_S_PER_H = 3600.0
+
+
+@dataclass(frozen=True)
+class EconomicSettings:
+    """Settings of ``mpc-economic``."""
+
+    sample_time: float = 600.0
+    """Control period; the model's sample time. [s]"""
+    blocks: tuple[int, ...] = (1, 1, 1, 1, 2, 2, 4)
+    """Lengths of the move blocks; their sum is the prediction horizon (default 12 = 2 h). [-]"""
+    band: ComfortBand = field(default_factory=ComfortBand)
+    """Comfort band (soft)."""
+    binary_blocks: int = 4
+    """How many leading blocks carry a binary on/off decision; later blocks relax it to
+    [0, 1] (far moves are re-planned anyway: the relaxation buys a long horizon cheaply). [-]"""
+    margin: float = 0.1
+    """The optimiser aims this far inside the band's limits (model error). [K]"""
+    discomfort_price: float = 5.0
+    """Linear price of discomfort. [kWh per K h]"""
+    discomfort_price_quadratic: float = 20.0
+    """Quadratic price of discomfort. [kWh per (K^2 h)]"""
+    weight_rate: float = 0.2
+    """Penalty on command changes between blocks. [kWh per unit command squared]"""
+    command_min: float = COMMAND_MIN
+    """Smallest running command. [-]"""
+    noise_measurement: float = 0.05**2
+    """Kalman filter: temperature measurement variance. [K2]"""
+    noise_disturbance: float = 0.05**2
+    """Kalman filter: variance per period of the integrated output disturbance. [K2]"""
+    noise_state: float = 1e-6
+    """Kalman filter: model-state noise variance per period. [-]"""
+
+    def __post_init__(self):
+        check_positive("mpc-economic.sample_time", self.sample_time)
+        if not self.blocks or not all(isinstance(b, int) and b >= 1 for b in self.blocks):
+            raise ConfigError("mpc-economic.blocks must be positive integers")
+        if not (
+            isinstance(self.binary_blocks, int) and 1 <= self.binary_blocks <= len(self.blocks)
+        ):
+            raise ConfigError(
+                f"mpc-economic.binary_blocks must be between 1 and {len(self.blocks)}"
+            )
+        for name in ("margin", "discomfort_price", "discomfort_price_quadratic", "weight_rate"):
+            check_positive(f"mpc-economic.{name}", getattr(self, name), allow_zero=True)
+        if self.discomfort_price == 0 and self.discomfort_price_quadratic == 0:
+            raise ConfigError("mpc-economic needs a positive discomfort price")
+        if not 0.0 < self.command_min < 1.0:
+            raise ConfigError("mpc-economic.command_min must lie in (0, 1)")
+        if 2 * self.margin >= self.band.upper - self.band.lower:
+            raise ConfigError("mpc-economic.margin leaves no room inside the band")
+
+    @property
+    def horizon(self) -> int:
+        """Prediction horizon. [samples]"""
+        return int(sum(self.blocks))
+
+
+@dataclass(frozen=True)
+class PowerModel:
+    """Convex model of the electrical power while running: P = on (p0 + p3 T_out) + p1 u + p2 u^2."""
+
+    p0: float
+    """[W]"""
+    p1: float
+    """[W]"""
+    p2: float
+    """[W], non-negative (convex)."""
+    p3: float
+    """[W/K]"""
+    standby: float = 0.0
+    """Power drawn while off (does not depend on the decision). [W]"""
+
+    def __call__(self, u, on, temp_out):
+        """Power [W] at commands ``u``, running flags ``on`` and outdoor temperatures [°C]."""
+        u, on, temp_out = (np.asarray(v, dtype=float) for v in (u, on, temp_out))
+        return on * (self.p0 + self.p3 * temp_out) + self.p1 * u + self.p2 * u**2 + self.standby
+
+    @classmethod
+    def fit(cls, speed, temp_out, power_elec) -> PowerModel:
+        """
+        Least squares on running samples, with the curvature constrained non-negative.
+
+        Parameters
+        ----------
+        speed, temp_out, power_elec : array
+            Commands [-], outdoor temperatures [°C] and electrical powers [W]; samples with
+            the unit off give the standby power.
+        """
+        speed, temp_out, power = (
+            np.asarray(v, dtype=float) for v in (speed, temp_out, power_elec)
+        )
+        on = speed > 0
+        standby = float(np.median(power[~on])) if np.any(~on) else 0.0
+        x = np.column_stack([np.ones(on.sum()), speed[on], speed[on] ** 2, temp_out[on]])
+        coef = np.linalg.lstsq(x, power[on] - standby, rcond=None)[0]
+        if coef[2] < 0:  # refit without curvature (the convex fit's boundary)
+            coef = np.linalg.lstsq(x[:, [0, 1, 3]], power[on] - standby, rcond=None)[0]
+            coef = np.array([coef[0], coef[1], 0.0, coef[2]])
+        return cls(float(coef[0]), float(coef[1]), float(coef[2]), float(coef[3]), standby)
+
+
+class EconomicMPC(Controller):
+    """
+    Energy-minimising MPC with on/off decided by the optimiser (see the module notes).
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        Temperature model with manipulated inputs (command, running flag) and the outdoor
+        temperature as disturbance; ``temp_in`` among its outputs.
+    power : PowerModel
+        Convex electrical power model.
+    settings : EconomicSettings, optional
+    """
+
+    id = "mpc-economic"
+
+    def __init__(self, model, power: PowerModel, settings: EconomicSettings | None = None):
+        self.settings = settings or EconomicSettings()
+        _check_model(model, self.settings)
+        if power.p2 < 0:
+            raise ConfigError("the power model must be convex (p2 >= 0)")
+        self.model, self.power = model, power
+        self.sample_time = self.settings.sample_time
+        self.horizon = self.settings.horizon
+        self._build()
+        self.reset()
+
+    def _build(self):
+        s, m = self.settings, self.model
+        p = s.horizon
+        nb = len(s.blocks)
+        row = m.output_names.index("temp_in")
+        a = np.asarray(m.A)
+        b = np.asarray(m.B)  # columns: command, running flag
+        e = np.asarray(m.E)[:, 0]
+        c = np.asarray(m.C)[row]
+        d_u = np.asarray(m.D)[row]
+        d_d = float(m.F[row, 0])
+        n = a.shape[0]
+        self._n = n
+        self._estimator = OutputDisturbanceKalman(
+            a, b, e, c, d_u, d_d, noise_state=s.noise_state,
+            noise_disturbance=s.noise_disturbance, noise_measurement=s.noise_measurement,
+        )  # fmt: skip
+        # Step of each block.
+        block_of = np.repeat(np.arange(nb), s.blocks)  # length p
+        self._block_of = block_of
+        self._block_len = np.asarray(s.blocks, dtype=float)
+        powers = [np.eye(n)]
+        for _ in range(p):
+            powers.append(a @ powers[-1])
+        # Y(k+i), i = 1..p = sx x + sd d + su [u; delta] (u, delta per block) + w
+        sx = np.array([c @ powers[i] for i in range(1, p + 1)])
+        sd = np.zeros((p, p + 1))
+        su = np.zeros((p, 2 * nb))
+        for i in range(1, p + 1):
+            for j in range(i):
+                gain = c @ powers[i - 1 - j]
+                blk = block_of[j]
+                su[i - 1, blk] += gain @ b[:, 0]
+                su[i - 1, nb + blk] += gain @ b[:, 1]
+                sd[i - 1, j] = gain @ e
+            last = block_of[min(i, p - 1)]
+            su[i - 1, last] += d_u[0]
+            su[i - 1, nb + last] += d_u[1]
+            sd[i - 1, i] += d_d
+        self._sx, self._sd, self._su = sx, sd, su
+        # Decision z = [u (nb), delta (nb), s (p)].
+        nz = 2 * nb + p
+        self._nz = nz
+        hours = s.sample_time / _S_PER_H
+        h = np.zeros((nz, nz))
+        # Energy: kWh = P [W] * hours / 1000 per step; quadratic part p2 u^2.
+        for j in range(nb):
+            h[j, j] += 2.0 * self.power.p2 * self._block_len[j] * hours / 1e3
+        # Rate penalty: (u_0 - u_prev)^2 + sum_j (u_j - u_{j-1})^2, times weight_rate.
+        w = s.weight_rate
+        h[0, 0] += 2.0 * w
+        for j in range(1, nb):
+            h[j, j] += 2.0 * w
+            h[j - 1, j - 1] += 2.0 * w
+            h[j, j - 1] -= 2.0 * w
+            h[j - 1, j] -= 2.0 * w
+        # Discomfort, priced per K h: each step lasts `hours`.
+        for i in range(p):
+            h[2 * nb + i, 2 * nb + i] += 2.0 * s.discomfort_price_quadratic * hours
+        # A small proximal term on delta keeps the relaxations strictly convex.
+        for j in range(nb):
+            h[nb + j, nb + j] += 1e-6
+        self._hessian = h
+        # Constraints: simple bounds on z, then
+        #   u_j - delta_j <= 0, u_j - cmin delta_j >= 0,
+        #   Y_i - s_i <= upper - margin, Y_i + s_i >= lower + margin.
+        rows = []
+        for j in range(nb):
+            r = np.zeros(nz)
+            r[j], r[nb + j] = 1.0, -1.0
+            rows.append(r)
+        for j in range(nb):
+            r = np.zeros(nz)
+            r[j], r[nb + j] = 1.0, -s.command_min
+            rows.append(r)
+        for i in range(p):
+            r = np.zeros(nz)
+            r[: 2 * nb] = su[i]
+            r[2 * nb + i] = -1.0
+            rows.append(r)
+        for i in range(p):
+            r = np.zeros(nz)
+            r[: 2 * nb] = su[i]
+            r[2 * nb + i] = 1.0
+            rows.append(r)
+        self._a_ineq = np.array(rows)
+        lower_z = np.concatenate([np.zeros(2 * nb), np.zeros(p)])
+        upper_z = np.concatenate([np.ones(2 * nb), np.full(p, _INF)])
+        self._lower0 = np.concatenate(
+            [lower_z, np.full(nb, -_INF), np.zeros(nb), np.full(p, -_INF), np.zeros(p)]
+        )
+        self._upper0 = np.concatenate(
+            [upper_z, np.zeros(nb), np.full(nb, _INF), np.zeros(p), np.full(p, _INF)]
+        )
+        self._sense = np.zeros(self._lower0.size, dtype=np.int32)
+        self._sense[nb : nb + s.binary_blocks] = _BINARY  # delta_j in {0, 1}
+
+    def reset(self, *, seed=None):
+        self._estimator.reset()
+        self._u_prev = 0.0
+        self._info = {"qp_status": 0.0, "solve_us": 0.0, "nodes": 0.0, "predicted": 0.0,
+                      "energy_kwh": 0.0, "discomfort_kh": 0.0}  # fmt: skip
+
+    def optimal_moves(self, xa, d, u_prev):
+        """Solve the mixed-integer QP; returns ``(z, status, info)`` (z = [u, delta, s])."""
+        import daqp
+
+        s = self.settings
+        p, nb = s.horizon, len(s.blocks)
+        n = self._n
+        hours = s.sample_time / _S_PER_H
+        free = self._sx @ xa[:n] + self._sd @ d + xa[n]
+        f = np.zeros(self._nz)
+        temps = d[:p]  # outdoor temperature over each step
+        for j in range(nb):
+            steps = self._block_of == j
+            # Energy of block j [kWh]: linear terms p1 u and on (p0 + p3 T_out).
+            f[j] += self.power.p1 * steps.sum() * hours / 1e3
+            f[nb + j] += np.sum(self.power.p0 + self.power.p3 * temps[steps]) * hours / 1e3
+        f[0] -= 2.0 * s.weight_rate * u_prev
+        f[2 * nb :] = s.discomfort_price * hours
+        upper, lower = self._upper0.copy(), self._lower0.copy()
+        off = self._nz + 2 * nb
+        upper[off : off + p] = s.band.upper - s.margin - free
+        lower[off + p : off + 2 * p] = s.band.lower + s.margin - free
+        z, _, status, info = daqp.solve(self._hessian, f, self._a_ineq, upper, lower, self._sense)
+        return np.asarray(z), int(status), info
+
+    def step(self, observation, forecast):
+        s = self.settings
+        p = s.horizon
+        d = np.asarray(forecast.temp_out[: p + 1], dtype=float)
+        if d.size < p + 1:
+            d = np.concatenate([d, np.full(p + 1 - d.size, d[-1])])
+        start = _time.perf_counter()
+        u_applied = float(observation.get("command", self._u_prev))
+        on_applied = 1.0 if u_applied > 0.0 else 0.0
+        xa = self._estimator.update(observation["temp_in"], [u_applied, on_applied], float(d[0]))
+        self._u_prev = u_applied
+        z, status, info = self.optimal_moves(xa, d, u_applied)
+        nb = len(s.blocks)
+        if status >= 1:
+            on = z[nb] > 0.5
+            u = float(min(max(z[0], s.command_min), 1.0)) if on else 0.0
+        else:  # failure: hold the last move
+            u = u_applied
+        elapsed = _time.perf_counter() - start
+        n = self._n
+        predicted = float(
+            self._sx[0] @ xa[:n] + self._sd[0] @ d + xa[n] + self._su[0] @ z[: 2 * nb]
+        )
+        hours = s.sample_time / _S_PER_H
+        steps = self._block_of
+        watts = self.power(z[steps], np.round(z[nb + steps]), d[:p])
+        energy = float(np.sum(watts) * hours / 1e3)
+        self._info = {
+            "qp_status": float(status),
+            "solve_us": 1e6 * elapsed,
+            "nodes": float(info.get("nodes", 0)) if isinstance(info, dict) else 0.0,
+            "predicted": predicted,
+            "energy_kwh": energy if np.isfinite(energy) else 0.0,
+            "discomfort_kh": float(np.sum(z[2 * nb :]) * hours) if status >= 1 else 0.0,
+        }
+        return u
+
+    def info(self):
+        return dict(self._info)
+
+
+def _check_model(model, settings: EconomicSettings) -> None:
+    from hvaclab.errors import ModelFileError
+    from hvaclab.ident.statespace import StateSpaceModel
+
+    if not isinstance(model, StateSpaceModel):
+        raise ConfigError("mpc-economic needs an identified StateSpaceModel")
+    if "temp_in" not in model.output_names:
+        raise ModelFileError("the mpc-economic model has no temp_in output")
+    if len(model.input_names) != 2 or len(model.disturbance_names) != 1:
+        raise ModelFileError(
+            "the mpc-economic model needs manipulated inputs (command, running flag) and one "
+            f"disturbance; it has {model.input_names} and {model.disturbance_names}"
+        )
+    if abs(model.sample_time - settings.sample_time) > 1e-9:
+        raise ConfigError(
+            f"the model was identified at {model.sample_time:g} s but mpc-economic samples "
+            f"at {settings.sample_time:g} s"
+        )
+
+
+#: Inputs of the economic model's identification.
+ECONOMIC_INPUTS = ("speed", "on", "temp_out")
+
+
+@functools.lru_cache(maxsize=4)
+def default_economic_models(sample_time: float = 600.0, seed: int = 0):
+    """
+    Identify the temperature model (inputs command, running flag, outdoor temperature) and
+    the power model on the default plant, from a multi-level excitation with off periods.
+
+    Returns
+    -------
+    model : StateSpaceModel
+    power : PowerModel
+    fit_test_pct : float
+        Simulation FIT of the temperature model on the test part. [%]
+    """
+    from hvaclab.ident.excitation import identification_data
+    from hvaclab.ident.search import order_search, select_structure
+    from hvaclab.ident.statespace import stack_models
+
+    data = identification_data("multilevel", sample_time, seed=seed, off_probability=0.3)
+    u = data["speed"].to_numpy()
+    inputs = np.column_stack([u, (u > 0).astype(float), data["temp_out"].to_numpy()])
+    outputs = {"temp_in": data["temp_in"].to_numpy()}
+    table = order_search(outputs, inputs, input_names=ECONOMIC_INPUTS, nk=range(0, 2))
+    structure = select_structure(table, priority=("temp_in",))["selected"]
+    n_train = int(table.attrs["n_train"])
+    fitted = structure.model().fit(outputs["temp_in"][:n_train], inputs[:n_train])
+    model = stack_models(
+        {"temp_in": fitted}, sample_time, manipulated=(0, 1), disturbances=(2,),
+        input_names=ECONOMIC_INPUTS, units={"on": "-"},
+    )  # fmt: skip
+    row = table[(table["na"] == structure.na) & (table["nb"] == structure.nb)
+                & (table["nk"] == structure.nk)]  # fmt: skip
+    fit = float(row["fit_sim_test"].iloc[0])
+    power = PowerModel.fit(u, data["temp_out"].to_numpy(), data["power_elec"].to_numpy())
+    return model, power, fit
+
+
+def make_economic(**settings) -> EconomicMPC:
+    """``mpc-economic`` with models identified on the default plant and the given settings."""
+    import dataclasses
+
+    unknown = set(settings) - {f.name for f in dataclasses.fields(EconomicSettings)}
+    if unknown:
+        raise ConfigError(f"unknown mpc-economic setting(s) {sorted(unknown)}")
+    s = EconomicSettings(**settings)
+    model, power, _ = default_economic_models(s.sample_time)
+    return EconomicMPC(model, power, s)
