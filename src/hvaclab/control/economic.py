@@ -102,7 +102,7 @@ class EconomicSettings:
 
 @dataclass(frozen=True)
 class PowerModel:
-    """Convex model of the electrical power while running: P = on (p0 + p3 T_out) + p1 u + p2 u^2."""
+    """Convex electrical power model: P = on (p0 + p3 T_out) + p1 u + p2 u^2 + standby."""
 
     p0: float
     """[W]"""

@@ -1,0 +1,144 @@
+"""mpc-economic: the mixed-integer QP against brute force, the power model, closed loop."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from hvaclab.control import check_controller
+from hvaclab.control.economic import (
+    EconomicMPC,
+    EconomicSettings,
+    PowerModel,
+    default_economic_models,
+    make_economic,
+)
+from hvaclab.errors import ConfigError
+from hvaclab.sim import run_closed_loop
+
+cp = pytest.importorskip("cvxpy")
+
+
+@pytest.fixture(scope="module")
+def models():
+    return default_economic_models()
+
+
+def test_power_model_fit_recovers_a_convex_law_and_never_goes_concave():
+    rng = np.random.default_rng(0)
+    u = np.concatenate([np.zeros(20), rng.uniform(0.23, 1.0, 200)])
+    temp = rng.uniform(20, 40, u.size)
+    true = PowerModel(p0=120.0, p1=1500.0, p2=600.0, p3=12.0, standby=8.0)
+    fit = PowerModel.fit(u, temp, true(u, u > 0, temp))
+    for name in ("p0", "p1", "p2", "p3", "standby"):
+        assert getattr(fit, name) == pytest.approx(getattr(true, name), rel=1e-9, abs=1e-6)
+    concave = PowerModel(p0=0.0, p1=3000.0, p2=-800.0, p3=0.0)
+    refit = PowerModel.fit(u, temp, concave(u, u > 0, temp))
+    assert refit.p2 == 0.0  # the convex fit's boundary
+
+
+def _brute_force(mpc, xa, d, u_prev):
+    """Enumerate every on/off pattern of the binary blocks; solve each relaxed QP in cvxpy."""
+    h, nz = mpc._hessian, mpc._nz
+    s = mpc.settings
+    nb, p = len(s.blocks), s.horizon
+    n = mpc._n
+    free = mpc._sx @ xa[:n] + mpc._sd @ d + xa[n]
+    f = _linear(mpc, xa, d, u_prev)
+    best = (np.inf, None)
+    for pattern in itertools.product([0.0, 1.0], repeat=s.binary_blocks):
+        z = cp.Variable(nz)
+        u, delta, slack = z[:nb], z[nb : 2 * nb], z[2 * nb :]
+        y = free + mpc._su @ z[: 2 * nb]
+        cons = [
+            u <= delta,
+            u >= s.command_min * delta,
+            delta >= 0,
+            delta <= 1,
+            slack >= 0,
+            y - slack <= s.band.upper - s.margin,
+            y + slack >= s.band.lower + s.margin,
+        ]
+        cons += [delta[j] == pattern[j] for j in range(s.binary_blocks)]  # fmt: skip
+        prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(h)) + f @ z), cons)
+        prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+        if prob.status == "optimal" and prob.value < best[0]:
+            best = (prob.value, z.value.copy())
+    return best
+
+
+def test_branch_and_bound_finds_the_brute_force_optimum(models):
+    # 40 random states and forecasts: the MIQP optimum (cost) from DAQP's branch and bound
+    # equals the best of the 2^4 enumerated QPs (1e-6 relative on the cost: both exact up to
+    # solver tolerances), and the on/off pattern of the first block agrees.
+    model, power, _ = models
+    mpc = EconomicMPC(model, power)
+    rng = np.random.default_rng(5)
+    p = mpc.settings.horizon
+    nb = len(mpc.settings.blocks)
+    seen_on = seen_off = 0
+    for _ in range(40):
+        temp_out = rng.uniform(22.0, 40.0)
+        xa = mpc._estimator.steady_state(rng.uniform(24.5, 27.5), [0.5, 1.0], temp_out)
+        d = temp_out + np.cumsum(rng.normal(0, 0.4, p + 1))
+        u_prev = float(rng.choice([0.0, rng.uniform(0.23, 1.0)]))
+        z, status, _ = mpc.optimal_moves(xa, d, u_prev)
+        assert status >= 1
+        cost_bb = 0.5 * z @ mpc._hessian @ z + _linear(mpc, xa, d, u_prev) @ z
+        cost_bf, z_bf = _brute_force(mpc, xa, d, u_prev)
+        assert cost_bb == pytest.approx(cost_bf, rel=1e-6, abs=1e-9)
+        assert round(z[nb]) == round(z_bf[nb])
+        seen_on += z[nb] > 0.5
+        seen_off += z[nb] < 0.5
+    assert seen_on and seen_off
+
+
+def _linear(mpc, xa, d, u_prev):
+    s = mpc.settings
+    nb, p = len(s.blocks), s.horizon
+    hours = s.sample_time / 3600.0
+    f = np.zeros(mpc._nz)
+    for j in range(nb):
+        steps = mpc._block_of == j
+        f[j] += mpc.power.p1 * steps.sum() * hours / 1e3
+        f[nb + j] += np.sum(mpc.power.p0 + mpc.power.p3 * d[:p][steps]) * hours / 1e3
+    f[0] -= 2.0 * s.weight_rate * u_prev
+    f[2 * nb :] = s.discomfort_price * hours
+    return f
+
+
+def test_commands_are_semi_continuous_and_the_contract_holds(models):
+    check_controller(make_economic())
+
+
+def test_closed_loop_keeps_comfort_and_beats_pi_on_energy(models):
+    from hvaclab.control import make
+
+    eco = run_closed_loop(make_economic())
+    pi = run_closed_loop(make("pi-hysteresis"))
+    ts = eco.plant.timeseries
+    discomfort = ((ts["temp_in"] - 27).clip(lower=0) + (24 - ts["temp_in"]).clip(lower=0)).sum()
+    assert discomfort * 10 / 3600 < 0.1  # K h over 48 h
+    assert eco.plant.summary()["energy_elec"] < 0.9 * pi.plant.summary()["energy_elec"]
+    commands = eco.controller_log["command"].to_numpy()
+    assert np.any(commands == 0.0) and np.any(commands > 0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"blocks": ()}, "blocks"),
+        ({"blocks": (1, 0)}, "blocks"),
+        ({"binary_blocks": 9}, "binary_blocks"),
+        ({"discomfort_price": 0.0, "discomfort_price_quadratic": 0.0}, "discomfort price"),
+        ({"margin": 2.0}, "margin"),
+        ({"weight_rate": -1.0}, "weight_rate"),
+    ],
+)
+def test_bad_settings(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        EconomicSettings(**kwargs)
+    with pytest.raises(ConfigError, match="unknown"):
+        make_economic(horizon=3)
