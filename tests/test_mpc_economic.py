@@ -43,7 +43,7 @@ def _brute_force(mpc, xa, d, u_prev):
     """Enumerate every on/off pattern of the binary blocks; solve each relaxed QP in cvxpy."""
     h, nz = mpc._hessian, mpc._nz
     s = mpc.settings
-    nb, p = len(s.blocks), s.horizon
+    nb = len(s.blocks)
     n = mpc._n
     free = mpc._sx @ xa[:n] + mpc._sd @ d + xa[n]
     f = _linear(mpc, xa, d, u_prev)
