@@ -96,17 +96,35 @@ def test_branch_and_bound_finds_the_brute_force_optimum(models):
 
 
 def _linear(mpc, xa, d, u_prev):
+    return mpc.linear_cost(d, u_prev)
+
+
+def test_objective_equals_energy_discomfort_and_rate_of_a_plan(models):
+    # The QP's objective, for any plan z, is the plan's energy by the power model [kWh] plus
+    # the priced discomfort and the rate penalty, up to terms that do not depend on z
+    # (w u_prev^2). Checked on random feasible-looking plans (1e-9 relative).
+    model, power, _ = models
+    mpc = EconomicMPC(model, power)
     s = mpc.settings
     nb, p = len(s.blocks), s.horizon
     hours = s.sample_time / 3600.0
-    f = np.zeros(mpc._nz)
-    for j in range(nb):
-        steps = mpc._block_of == j
-        f[j] += mpc.power.p1 * steps.sum() * hours / 1e3
-        f[nb + j] += np.sum(mpc.power.p0 + mpc.power.p3 * d[:p][steps]) * hours / 1e3
-    f[0] -= 2.0 * s.weight_rate * u_prev
-    f[2 * nb :] = s.discomfort_price * hours
-    return f
+    rng = np.random.default_rng(9)
+    for _ in range(20):
+        d = rng.uniform(22, 40) + np.cumsum(rng.normal(0, 0.5, p + 1))
+        u_prev = rng.uniform(0, 1)
+        on = rng.integers(0, 2, nb).astype(float)
+        u = on * rng.uniform(0.23, 1.0, nb)
+        slack = rng.uniform(0, 0.5, p)
+        z = np.concatenate([u, on, slack])
+        objective = 0.5 * z @ mpc._hessian @ z + mpc.linear_cost(d, u_prev) @ z
+        steps = mpc._block_of
+        energy = np.sum(power(u[steps], on[steps], d[:p]) - power.standby) * hours / 1e3
+        discomfort = np.sum(s.discomfort_price * slack + s.discomfort_price_quadratic * slack**2)
+        moves = np.concatenate([[u_prev], u])
+        rate = s.weight_rate * np.sum(np.diff(moves) ** 2) - s.weight_rate * u_prev**2
+        proximal = 0.5e-6 * np.sum(on**2)
+        expected = energy + discomfort * hours + rate + proximal
+        assert objective == pytest.approx(expected, rel=1e-9)
 
 
 def test_commands_are_semi_continuous_and_the_contract_holds(models):

@@ -102,7 +102,12 @@ class EconomicSettings:
 
 @dataclass(frozen=True)
 class PowerModel:
-    """Convex electrical power model: P = on (p0 + p3 T_out) + p1 u + p2 u^2 + standby."""
+    """
+    Convex electrical power model, P = on (p0 + p3 T) + (p1 + p4 T) u + p2 u^2 + standby.
+
+    For a known outdoor temperature T it is convex in (u, on): the optimiser sees that a unit
+    of command costs more on a hot afternoon (higher lift) than at night.
+    """
 
     p0: float
     """[W]"""
@@ -112,13 +117,18 @@ class PowerModel:
     """[W], non-negative (convex)."""
     p3: float
     """[W/K]"""
+    p4: float = 0.0
+    """[W/K]"""
     standby: float = 0.0
     """Power drawn while off (does not depend on the decision). [W]"""
 
     def __call__(self, u, on, temp_out):
         """Power [W] at commands ``u``, running flags ``on`` and outdoor temperatures [°C]."""
-        u, on, temp_out = (np.asarray(v, dtype=float) for v in (u, on, temp_out))
-        return on * (self.p0 + self.p3 * temp_out) + self.p1 * u + self.p2 * u**2 + self.standby
+        u, on, t = (np.asarray(v, dtype=float) for v in (u, on, temp_out))
+        return (
+            on * (self.p0 + self.p3 * t) + (self.p1 + self.p4 * t) * u + self.p2 * u**2
+            + self.standby
+        )  # fmt: skip
 
     @classmethod
     def fit(cls, speed, temp_out, power_elec) -> PowerModel:
@@ -136,12 +146,14 @@ class PowerModel:
         )
         on = speed > 0
         standby = float(np.median(power[~on])) if np.any(~on) else 0.0
-        x = np.column_stack([np.ones(on.sum()), speed[on], speed[on] ** 2, temp_out[on]])
+        u, t = speed[on], temp_out[on]
+        x = np.column_stack([np.ones(u.size), u, u**2, t, u * t])
         coef = np.linalg.lstsq(x, power[on] - standby, rcond=None)[0]
         if coef[2] < 0:  # refit without curvature (the convex fit's boundary)
-            coef = np.linalg.lstsq(x[:, [0, 1, 3]], power[on] - standby, rcond=None)[0]
-            coef = np.array([coef[0], coef[1], 0.0, coef[2]])
-        return cls(float(coef[0]), float(coef[1]), float(coef[2]), float(coef[3]), standby)
+            coef = np.linalg.lstsq(x[:, [0, 1, 3, 4]], power[on] - standby, rcond=None)[0]
+            coef = np.insert(coef, 2, 0.0)
+        p0, p1, p2, p3, p4 = (float(c) for c in coef)
+        return cls(p0=p0, p1=p1, p2=p2, p3=p3, p4=p4, standby=standby)
 
 
 class EconomicMPC(Controller):
@@ -274,26 +286,41 @@ class EconomicMPC(Controller):
         self._info = {"qp_status": 0.0, "solve_us": 0.0, "nodes": 0.0, "predicted": 0.0,
                       "energy_kwh": 0.0, "discomfort_kh": 0.0}  # fmt: skip
 
+    def linear_cost(self, d, u_prev) -> np.ndarray:
+        """
+        The linear term f of the objective ``0.5 z'Hz + f'z`` for a forecast and last command.
+
+        Parameters
+        ----------
+        d : ndarray
+            Outdoor temperature at k..k+p. [°C]
+        u_prev : float
+            Command applied over the last period. [-]
+        """
+        s, power = self.settings, self.power
+        nb = len(s.blocks)
+        kwh_per_watt = s.sample_time / _S_PER_H / 1e3  # one step at 1 W, in kWh
+        temps = np.asarray(d[: s.horizon])  # the outdoor temperature over each step
+        f = np.zeros(self._nz)
+        # Energy [kWh]: (p1 + p4 T) u and on (p0 + p3 T), summed over each block's steps.
+        f[:nb] = np.bincount(self._block_of, power.p1 + power.p4 * temps, nb) * kwh_per_watt
+        f[nb : 2 * nb] = np.bincount(self._block_of, power.p0 + power.p3 * temps, nb)
+        f[nb : 2 * nb] *= kwh_per_watt
+        f[0] -= 2.0 * s.weight_rate * u_prev
+        f[2 * nb :] = s.discomfort_price * s.sample_time / _S_PER_H
+        return f
+
     def optimal_moves(self, xa, d, u_prev):
         """Solve the mixed-integer QP; returns ``(z, status, info)`` (z = [u, delta, s])."""
         import daqp
 
         s = self.settings
-        p, nb = s.horizon, len(s.blocks)
+        p = s.horizon
         n = self._n
-        hours = s.sample_time / _S_PER_H
         free = self._sx @ xa[:n] + self._sd @ d + xa[n]
-        f = np.zeros(self._nz)
-        temps = d[:p]  # outdoor temperature over each step
-        for j in range(nb):
-            steps = self._block_of == j
-            # Energy of block j [kWh]: linear terms p1 u and on (p0 + p3 T_out).
-            f[j] += self.power.p1 * steps.sum() * hours / 1e3
-            f[nb + j] += np.sum(self.power.p0 + self.power.p3 * temps[steps]) * hours / 1e3
-        f[0] -= 2.0 * s.weight_rate * u_prev
-        f[2 * nb :] = s.discomfort_price * hours
+        f = self.linear_cost(d, u_prev)
         upper, lower = self._upper0.copy(), self._lower0.copy()
-        off = self._nz + 2 * nb
+        off = self._nz + 2 * len(s.blocks)  # past the simple bounds and the on/off rows
         upper[off : off + p] = s.band.upper - s.margin - free
         lower[off + p : off + 2 * p] = s.band.lower + s.margin - free
         z, _, status, info = daqp.solve(self._hessian, f, self._a_ineq, upper, lower, self._sense)
