@@ -56,9 +56,12 @@ def _out_dir(out: Path | None, command: str) -> Path:
 
 
 def _console():
+    import shutil
+
     from rich.console import Console
 
-    return Console()
+    # Tables stay readable when the output goes to a file or a narrow pipe.
+    return Console(width=max(100, shutil.get_terminal_size((100, 24)).columns))
 
 
 @app.command()
@@ -144,6 +147,146 @@ def simulate(
     save_figure(plot_plant_run(result), tmp)
     tmp.replace(out_dir / "simulate.png")
     _print_summary(summary, out_dir)
+
+
+@app.command()
+def benchmark(
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+    weather: Annotated[
+        str, typer.Option(help="Bundled profile name, or an .epw or .csv file.")
+    ] = "tirana-2023-07",
+    start: Annotated[str | None, typer.Option(help="First day MM-DD.")] = None,
+    hours: Annotated[float | None, typer.Option(help="Length of the period [h] (48).")] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(help="TOML with [house], [heat_pump], [comfort], [controllers.ID]."),
+    ] = None,
+    controllers: Annotated[
+        str | None, typer.Option(help="Comma-separated controller ids (default: all seven).")
+    ] = None,
+    forecast: Annotated[
+        str, typer.Option(help="perfect, persistence or noisy:RMSE (K).")
+    ] = "perfect",
+    seed: Annotated[int, typer.Option(help="Seed of the noisy forecast.")] = 0,
+    dt: Annotated[float, typer.Option(help="Plant time step [s].")] = 10.0,
+):
+    """The study's comparison in one command: identify, run every controller, report.
+
+    Writes kpis.json, kpis.csv, timeseries/<id>.csv, PNG figures and report.html to --out.
+    """
+    import shutil
+    import tempfile
+
+    from rich.progress import Progress
+    from rich.table import Table
+    from rich.text import Text
+
+    from hvaclab import io
+    from hvaclab.bench.benchmark import STUDY_TABLE_4, parse_controllers, run_benchmark
+    from hvaclab.bench.config import BenchmarkConfig, load_config
+    from hvaclab.bench.kpis import KPI_UNITS
+    from hvaclab.report import figures as fig
+    from hvaclab.report.html import recommend, render_report
+    from hvaclab.sim import forecast_provider
+    from hvaclab.weather import load_weather
+
+    # Every input is checked before any work starts or any file is written.
+    out_dir = _out_dir(out, "benchmark")
+    ids = parse_controllers(controllers)
+    settings = load_config(config) if config is not None else BenchmarkConfig()
+    wx = load_weather(weather, start=start, hours=48.0 if hours is None else hours)
+    forecast_provider(forecast, wx, seed=seed)
+    if not (isinstance(dt, float) and 0.0 < dt <= 600.0):
+        raise ConfigError(f"--dt {dt} s is outside (0, 600] s")
+
+    t0 = time.perf_counter()
+    stages = 3 + len(ids)
+    with Progress(transient=True) as bar:
+        task = bar.add_task("benchmark", total=stages)
+
+        def tick(label):
+            bar.update(task, advance=1, description=label)
+
+        result = run_benchmark(
+            wx, settings, ids, forecast=forecast, seed=seed, dt=dt, progress=tick
+        )
+    wall = time.perf_counter() - t0
+
+    # Stage everything in a private folder, then move it in; report.html goes last, so a
+    # failure never leaves a fresh-looking report over stale or partial files.
+    out_dir.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
+    try:
+        payload = {
+            "units": KPI_UNITS,
+            "controllers": result.kpis,
+            "weather": wx.name,
+            "forecast": forecast,
+            "seed": seed,
+            "hvaclab_version": __version__,
+            "wall_time_s": wall,
+        }
+        io.write_json(staging / "kpis.json", payload)
+        import pandas as pd
+
+        io.write_frame_csv(
+            staging / "kpis.csv", pd.DataFrame(result.kpis).T.rename_axis("controller")
+        )
+        (staging / "timeseries").mkdir()
+        for cid, run in result.runs.items():
+            io.write_frame_csv(staging / "timeseries" / f"{cid}.csv", run.timeseries)
+        pngs = {}
+        band = settings.band
+        plots = {
+            "weather": lambda: fig.plot_weather(wx),
+            "identification": lambda: fig.plot_identification_data(result.identification.data),
+            "comparison": lambda: fig.plot_comparison(result.runs, result.kpis, 26.0),
+        }
+        for cid, run in result.runs.items():
+            plots[f"run-{cid}"] = lambda run=run, cid=cid: fig.plot_plant_run(
+                run.plant, band=band, title=cid
+            )
+        for name, make_plot in plots.items():
+            path = staging / f"{name}.png"
+            fig.save_figure(make_plot(), path)
+            pngs[name] = path.read_bytes()
+        page = render_report(
+            result, pngs, wall_time=wall, version=__version__, study_table=STUDY_TABLE_4
+        )
+        io.write_atomic(staging / "report.html", page)
+        old_report = out_dir / "report.html"
+        old_report.unlink(missing_ok=True)
+        for item in sorted(staging.iterdir(), key=lambda p: p.name == "report.html"):
+            target = out_dir / item.name
+            if target.is_dir():
+                shutil.rmtree(target)
+            item.replace(target)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+    best = recommend(result.kpis)
+    table = Table(title=Text(f"hvaclab benchmark: {wx.name}, {wx.duration / 3600:g} h"))
+    columns = (
+        ("controller", None), ("energy [kWh]", "energy_elec"), ("discomfort [K h]", "discomfort"),
+        ("mean T_in [°C]", "temp_in_mean"), ("starts", "compressor_starts"),
+        ("peak [kW]", "power_elec_peak_15min"),
+    )  # fmt: skip
+    for name, _ in columns:
+        table.add_column(Text(name), justify="right")
+    for cid, k in result.kpis.items():
+        mark = " *" if cid == best else ""
+        cells = [f"{k[key]:.0f}" if key == "compressor_starts" else f"{k[key]:.2f}"
+                 for _, key in columns[1:]]  # fmt: skip
+        table.add_row(Text(cid + mark), *(Text(c) for c in cells))
+    console = _console()
+    console.print(table)
+    console.print(Text("* recommended: least energy with discomfort <= 0.5 K h"))
+    console.print(
+        Text(
+            f"wrote {out_dir}/report.html, kpis.json, kpis.csv, timeseries/, "
+            f"figures in {wall:.1f} s"
+        )
+    )
 
 
 @app.command()

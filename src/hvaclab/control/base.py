@@ -110,7 +110,10 @@ def make(controller_id: str, **settings) -> Controller:
         raise ConfigError(
             f"unknown controller {controller_id!r}; expected one of {', '.join(ids)}"
         )
-    return _REGISTRY[controller_id](**settings)
+    try:
+        return _REGISTRY[controller_id](**settings)
+    except TypeError as exc:  # an unknown keyword for this controller
+        raise ConfigError(f"controller {controller_id!r}: bad settings ({exc})") from None
 
 
 def is_feasible_command(u: float, command_min: float = COMMAND_MIN) -> bool:

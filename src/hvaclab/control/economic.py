@@ -393,9 +393,14 @@ ECONOMIC_INPUTS = ("speed", "on", "temp_out")
 
 @functools.lru_cache(maxsize=4)
 def default_economic_models(sample_time: float = 600.0, seed: int = 0):
+    """:func:`economic_models` on the default plant, cached for the process."""
+    return economic_models(None, sample_time, seed)
+
+
+def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0):
     """
     Identify the temperature model (inputs command, running flag, outdoor temperature) and
-    the power model on the default plant, from a multi-level excitation with off periods.
+    the power model on a plant, from a multi-level excitation with off periods.
 
     Returns
     -------
@@ -408,7 +413,9 @@ def default_economic_models(sample_time: float = 600.0, seed: int = 0):
     from hvaclab.ident.search import order_search, select_structure
     from hvaclab.ident.statespace import stack_models
 
-    data = identification_data("multilevel", sample_time, seed=seed, off_probability=0.3)
+    data = identification_data(
+        "multilevel", sample_time, plant=plant, seed=seed, off_probability=0.3
+    )
     u = data["speed"].to_numpy()
     inputs = np.column_stack([u, (u > 0).astype(float), data["temp_out"].to_numpy()])
     outputs = {"temp_in": data["temp_in"].to_numpy()}
@@ -427,13 +434,16 @@ def default_economic_models(sample_time: float = 600.0, seed: int = 0):
     return model, power, fit
 
 
-def make_economic(**settings) -> EconomicMPC:
-    """``mpc-economic`` with models identified on the default plant and the given settings."""
+def make_economic(models=None, **settings) -> EconomicMPC:
+    """
+    ``mpc-economic`` with the given settings and models: ``(StateSpaceModel, PowerModel)``
+    from :func:`economic_models`, or None to identify them on the default plant.
+    """
     import dataclasses
 
     unknown = set(settings) - {f.name for f in dataclasses.fields(EconomicSettings)}
     if unknown:
         raise ConfigError(f"unknown mpc-economic setting(s) {sorted(unknown)}")
     s = EconomicSettings(**settings)
-    model, power, _ = default_economic_models(s.sample_time)
+    model, power = models[:2] if models is not None else default_economic_models(s.sample_time)[:2]
     return EconomicMPC(model, power, s)

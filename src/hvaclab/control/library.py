@@ -11,7 +11,8 @@ def _pi_variable(**settings):
 
 
 def _pi_variable_gradient(delta: float = 1.0, **settings):
-    return GradientShutdown(PI(variable_setpoint=True, **settings), delta=delta)
+    band = settings.get("band")
+    return GradientShutdown(PI(variable_setpoint=True, **settings), delta=delta, band=band)
 
 
 register("on-off", OnOff)
@@ -29,7 +30,7 @@ def _mpc(**settings):
 def _mpc_gradient(delta: float = 1.0, **settings):
     from hvaclab.control.mpc import make_mpc
 
-    return GradientShutdown(make_mpc(**settings), delta=delta)
+    return GradientShutdown(make_mpc(**settings), delta=delta, band=settings.get("band"))
 
 
 register("mpc", _mpc)

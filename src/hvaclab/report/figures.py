@@ -22,7 +22,7 @@ def _axes(ax, n: int, height: float = 2.4):
     return np.atleast_1d(axes)
 
 
-def plot_plant_run(result, ax=None):
+def plot_plant_run(result, ax=None, band=None, title=None):
     """
     Temperatures, compressor command and speed, and powers of one plant run.
 
@@ -32,6 +32,10 @@ def plot_plant_run(result, ax=None):
         The run.
     ax : sequence of three Axes, optional
         Where to draw; created if omitted.
+    band : ComfortBand, optional
+        Comfort band to shade on the temperature axes.
+    title : str, optional
+        Figure title (default: weather, duration and step).
 
     Returns
     -------
@@ -44,8 +48,10 @@ def plot_plant_run(result, ax=None):
     a0.plot(hours, ts["temp_out"], color="tab:orange", label="outdoor")
     a0.plot(hours, ts["temp_in"], color="tab:blue", label="indoor air")
     a0.plot(hours, ts["temp_mass"], color="tab:gray", lw=0.8, label="building mass")
+    if band is not None:
+        a0.axhspan(band.lower, band.upper, color="tab:green", alpha=0.12, label="comfort band")
     a0.set_ylabel("temperature [°C]")
-    a0.legend(loc="upper left", ncol=3, fontsize="small")
+    a0.legend(loc="upper left", ncol=4, fontsize="small")
     a1.step(hours, ts["command"], where="post", color="tab:purple", lw=0.8, label="command")
     a1.plot(hours, ts["speed"], color="k", lw=0.8, label="actual speed")
     a1.set_ylabel("speed [-]")
@@ -61,7 +67,7 @@ def plot_plant_run(result, ax=None):
     a2.legend(loc="upper left", ncol=4, fontsize="small")
     for a in axes[:3]:
         a.grid(alpha=0.3)
-    title = f"{result.weather_name}: {result.hours:g} h at dt = {result.dt:g} s"
+    title = title or f"{result.weather_name}: {result.hours:g} h at dt = {result.dt:g} s"
     a0.set_title(title, fontsize="medium")
     return axes
 
@@ -237,4 +243,86 @@ def plot_predictions(data, predictions, fit_pct, ax=None):
         a.legend(fontsize="small", loc="upper right")
         a.grid(alpha=0.3)
     axes[-1].set_xlabel("time [h]")
+    return axes
+
+
+def plot_weather(weather, ax=None):
+    """
+    Outdoor temperature and global irradiance of the period (the study's Fig. 2).
+
+    Parameters
+    ----------
+    weather : hvaclab.weather.Weather
+    ax : Axes, optional
+
+    Returns
+    -------
+    Axes
+    """
+    if ax is None:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+    data = weather.data
+    hours = (data.index - data.index[0]).total_seconds() / SECONDS_PER_HOUR
+    ax.plot(hours, data["temp_out"], color="tab:orange")
+    ax.set_ylabel("outdoor temperature [°C]", color="tab:orange")
+    ax.set_xlabel("time [h]")
+    ax.grid(alpha=0.3)
+    twin = ax.twinx()
+    twin.fill_between(hours, data["ghi"], color="gold", alpha=0.3, step="pre")
+    twin.set_ylabel("global irradiance [W/m2]")
+    ax.set_title(f"{weather.name}: from {data.index[0]:%Y-%m-%d %H:%M %Z}", fontsize="medium")
+    return ax
+
+
+def plot_comparison(runs: dict, kpi_table: dict, setpoint: float, ax=None):
+    """
+    The controllers side by side (the study's Fig. 17): signed temperature error against the
+    set-point as boxplots, electrical energy and discomfort as bars.
+
+    Parameters
+    ----------
+    runs : dict
+        Controller id -> ClosedLoopResult.
+    kpi_table : dict
+        Controller id -> KPIs.
+    setpoint : float
+        Reference of the error. [°C]
+    ax : sequence of three Axes, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    if ax is None:
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
+    axes = np.atleast_1d(ax)
+    ids = list(runs)
+    errors = [runs[i].plant.timeseries["temp_in"].to_numpy() - setpoint for i in ids]
+    axes[0].boxplot(errors, showfliers=False)
+    axes[0].set_xticks(range(1, len(ids) + 1))
+    axes[0].set_xticklabels(ids, rotation=45, ha="right", fontsize="small")
+    axes[0].axhline(0.0, color="k", lw=0.8)
+    axes[0].set_ylabel(f"indoor minus {setpoint:g} °C [K]")
+    x = np.arange(len(ids))
+    energy = [kpi_table[i]["energy_elec"] for i in ids]
+    axes[1].bar(x, energy, color="tab:blue")
+    axes[1].set_ylabel("electrical energy [kWh]")
+    discomfort = [kpi_table[i]["discomfort"] for i in ids]
+    axes[2].bar(x, discomfort, color="tab:red")
+    axes[2].set_ylabel("discomfort [K h]")
+    for a in axes[1:]:
+        a.set_xticks(x)
+        a.set_xticklabels(ids, rotation=45, ha="right", fontsize="small")
+    for a in axes:
+        a.grid(alpha=0.3, axis="y")
     return axes

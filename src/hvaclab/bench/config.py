@@ -1,0 +1,107 @@
+"""
+Benchmark settings from a TOML file, checked strictly: an unknown section or key, or a value
+out of range, is a :class:`~hvaclab.errors.ConfigError` naming it.
+
+Example::
+
+    [house]
+    floor_area = 150.0
+    u_wall = 0.6
+
+    [heat_pump]
+    ua_cond = 1800.0
+
+    [comfort]
+    lower = 23.0
+    upper = 26.0
+
+    [controllers.pi-hysteresis]
+    kp = 0.9
+
+    [controllers.mpc]
+    weight_mv = 5.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hvaclab.control.base import ComfortBand
+from hvaclab.errors import ConfigError, InputFileError
+from hvaclab.plant.heat_pump import HeatPumpParams
+from hvaclab.plant.house import HouseParams
+
+SECTIONS = ("house", "heat_pump", "comfort", "controllers")
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """Plant and controller settings of a benchmark."""
+
+    house: HouseParams = field(default_factory=HouseParams)
+    """The house."""
+    heat_pump: HeatPumpParams = field(default_factory=HeatPumpParams)
+    """The unit."""
+    band: ComfortBand = field(default_factory=ComfortBand)
+    """Comfort band (KPIs, and the controllers that use one)."""
+    controllers: dict = field(default_factory=dict)
+    """Settings per controller id (passed to :func:`hvaclab.control.make`)."""
+
+
+def _build(cls, values: dict, section: str, path: Path):
+    if not isinstance(values, dict):
+        raise ConfigError(f"{path}: [{section}] must be a table")
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ConfigError(
+            f"{path}: unknown key(s) {unknown} in [{section}]; expected some of {sorted(names)}"
+        )
+    try:
+        return cls(**values)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: [{section}] {exc}") from None
+    except TypeError as exc:
+        raise ConfigError(f"{path}: [{section}] {exc}") from None
+
+
+def load_config(path) -> BenchmarkConfig:
+    """
+    Read and validate a benchmark TOML file.
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or unreadable.
+    ConfigError
+        Invalid TOML, an unknown section or key, or a bad value.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(f"config file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise ConfigError(f"{path}: unknown section(s) {unknown}; expected some of {SECTIONS}")
+    controllers = data.get("controllers", {})
+    if not isinstance(controllers, dict) or not all(
+        isinstance(v, dict) for v in controllers.values()
+    ):
+        raise ConfigError(f"{path}: [controllers.<id>] sections must be tables of settings")
+    from hvaclab.control import registered
+
+    bad_ids = sorted(set(controllers) - set(registered()))
+    if bad_ids:
+        raise ConfigError(f"{path}: unknown controller(s) {bad_ids} in [controllers]")
+    return BenchmarkConfig(
+        house=_build(HouseParams, data.get("house", {}), "house", path),
+        heat_pump=_build(HeatPumpParams, data.get("heat_pump", {}), "heat_pump", path),
+        band=_build(ComfortBand, data.get("comfort", {}), "comfort", path),
+        controllers=controllers,
+    )

@@ -1,0 +1,196 @@
+"""
+The benchmark's HTML report: one self-contained page (figures embedded as PNG data) that a
+manager can read: the recommendation first, then the table, the savings, the study's results
+beside ours, and the figures. No physics here: everything comes from the benchmark result.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+
+from hvaclab.bench.kpis import KPI_UNITS
+
+#: KPIs shown in the report's table, in order, with their column headings.
+TABLE_KPIS = (
+    ("energy_elec", "energy"),
+    ("power_elec_mean", "mean power"),
+    ("power_elec_peak_15min", "peak 15 min"),
+    ("temp_in_mean", "mean indoor"),
+    ("discomfort", "discomfort"),
+    ("violation_max", "worst violation"),
+    ("time_in_band", "time in band"),
+    ("compressor_starts", "starts"),
+    ("cop_mean", "COP"),
+    ("solve_time_us_p99", "step p99"),
+)
+#: Discomfort that the recommendation tolerates. [K h over the run]
+ACCEPTABLE_DISCOMFORT = 0.5
+
+_STYLE = """
+body { font-family: -apple-system, "Segoe UI", Roboto, Helvetica, Arial, sans-serif;
+       max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; line-height: 1.45; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { margin-top: 1.8em; }
+.lead { font-size: 1.1em; background: #f3f7fb; border-left: 4px solid #2a6fb0;
+        padding: 0.8em 1em; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
+th, td { border-bottom: 1px solid #ddd; padding: 0.3em 0.7em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+th { background: #f0f0f0; } tr.best td { font-weight: 600; background: #eef8ee; }
+img { max-width: 100%; height: auto; border: 1px solid #eee; margin: 0.4em 0; }
+.note { color: #555; font-size: 0.9em; }
+"""
+
+
+def _fmt(value, digits=2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "&ndash;"
+    if abs(value) >= 1000:
+        return f"{value:,.0f}"
+    return f"{value:.{digits}f}"
+
+
+def _img(png: bytes, alt: str) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return f'<img src="data:image/png;base64,{data}" alt="{html.escape(alt)}">'
+
+
+def recommend(kpi_table: dict) -> str | None:
+    """The controller with the least energy among those with acceptable discomfort."""
+    ok = {k: v for k, v in kpi_table.items() if v["discomfort"] <= ACCEPTABLE_DISCOMFORT}
+    pool = ok or kpi_table
+    return min(pool, key=lambda k: pool[k]["energy_elec"]) if pool else None
+
+
+def _saving(kpi_table, cid, reference) -> float | None:
+    if reference not in kpi_table:
+        return None
+    ref = kpi_table[reference]["energy_elec"]
+    return 100.0 * (kpi_table[cid]["energy_elec"] - ref) / ref if ref > 0 else None
+
+
+def render_report(
+    result, figures: dict[str, bytes], *, wall_time: float, version: str, study_table: dict
+) -> str:
+    """
+    The report page.
+
+    Parameters
+    ----------
+    result : BenchmarkResult
+        The benchmark.
+    figures : dict of str to bytes
+        PNG images by name: ``weather``, ``identification``, ``comparison`` and
+        ``run-<id>`` per controller.
+    wall_time : float
+        Seconds the benchmark took. [s]
+    version : str
+        hvaclab version.
+    study_table : dict
+        The study's Table 4 (controller id -> mean power, mean indoor, mean cooling).
+
+    Returns
+    -------
+    str
+        HTML.
+    """
+    table = result.kpis
+    best = recommend(table)
+    esc = html.escape
+    weather = result.weather
+    band = result.config.band
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>hvaclab benchmark: {esc(weather.name)}</title>",
+        f"<style>{_STYLE}</style></head><body>",
+        "<h1>Residential cooling: controller benchmark</h1>",
+        f'<p class="note">{esc(weather.name)}, {weather.duration / 3600:g} h from '
+        f"{weather.start:%Y-%m-%d %H:%M}; comfort band {band.lower:g}-{band.upper:g} °C; "
+        f"forecast {esc(result.forecast)}; hvaclab {esc(version)}; computed in "
+        f"{wall_time:.1f} s.</p>",
+    ]
+    if best is not None:
+        k = table[best]
+        vs_pi = _saving(table, best, "pi-hysteresis")
+        vs_onoff = _saving(table, best, "on-off")
+        clauses = []
+        if vs_onoff is not None:
+            clauses.append(f"{-vs_onoff:.0f} % less energy than On-Off")
+        if vs_pi is not None and best != "pi-hysteresis":
+            clauses.append(f"{-vs_pi:.0f} % less than PI with hysteresis")
+        parts.append(
+            f'<p class="lead"><b>Recommendation: {esc(best)}.</b> Over the period it used '
+            f"{k['energy_elec']:.1f} kWh ({'; '.join(clauses) or 'the least energy'}), kept "
+            f"the indoor air in the comfort band {k['time_in_band']:.0f} % of the time with "
+            f"{k['discomfort']:.2f} K h of discomfort, and started the compressor "
+            f"{k['compressor_starts']:.0f} times. It is the least-energy controller among "
+            f"those with at most {ACCEPTABLE_DISCOMFORT} K h of discomfort.</p>"
+        )
+    # KPI table.
+    head = "".join(
+        f"<th>{esc(label)}<br><span class='note'>[{esc(KPI_UNITS[key])}]</span></th>"
+        for key, label in TABLE_KPIS
+    )
+    rows = []
+    for cid, k in table.items():
+        cls = ' class="best"' if cid == best else ""
+        cells = "".join(f"<td>{_fmt(k[key])}</td>" for key, _ in TABLE_KPIS)
+        rows.append(f"<tr{cls}><td>{esc(cid)}</td>{cells}</tr>")
+    parts += ["<h2>Results</h2>", f"<table><tr><th>controller</th>{head}</tr>",
+              *rows, "</table>"]  # fmt: skip
+    # Savings.
+    rows = []
+    for cid in table:
+        rows.append(
+            f"<tr><td>{esc(cid)}</td><td>{_fmt(_saving(table, cid, 'on-off'), 1)}</td>"
+            f"<td>{_fmt(_saving(table, cid, 'pi-hysteresis'), 1)}</td></tr>"
+        )
+    parts += [
+        "<h2>Energy against the baselines</h2>",
+        "<p>Change of electrical energy, in percent (negative = saving).</p>",
+        "<table><tr><th>controller</th><th>vs On-Off [%]</th><th>vs PI + hysteresis [%]</th></tr>",
+        *rows,
+        "</table>",
+    ]
+    # The study beside hvaclab.
+    rows = []
+    ref_study = study_table.get("pi-hysteresis")
+    ref_ours = table.get("pi-hysteresis")
+    for cid, (p_study, t_study, q_study) in study_table.items():
+        ours = table.get(cid)
+        ratio_study = p_study / ref_study[0] if ref_study else None
+        ratio_ours = ours["energy_elec"] / ref_ours["energy_elec"] if ours and ref_ours else None
+        rows.append(
+            f"<tr><td>{esc(cid)}</td><td>{_fmt(ratio_study)}</td><td>{_fmt(ratio_ours)}</td>"
+            f"<td>{_fmt(t_study)}</td><td>{_fmt(ours['temp_in_mean'] if ours else None)}</td>"
+            f"<td>{_fmt(q_study)}</td>"
+            f"<td>{_fmt(ours['power_cool_mean'] if ours else None)}</td></tr>"
+        )
+    parts += [
+        "<h2>The study beside hvaclab</h2>",
+        "<p>The study's Table 4 and our run, as energy ratios to PI + hysteresis (the plants "
+        "differ, and the study's power column looks mis-scaled against its cooling column, so "
+        "absolute powers do not compare). See docs/study-comparison.md for the reasons.</p>",
+        "<table><tr><th>controller</th><th>energy ratio, study</th><th>energy ratio, hvaclab"
+        "</th><th>mean indoor, study [°C]</th><th>mean indoor, hvaclab [°C]</th>"
+        "<th>mean cooling, study [kW]</th><th>mean cooling, hvaclab [kW]</th></tr>",
+        *rows,
+        "</table>",
+    ]
+    ident = result.identification
+    fits = ", ".join(f"{esc(n)} {v:.1f} %" for n, v in ident.fit_test_pct.items())
+    parts += [
+        "<h2>Figures</h2>",
+        _img(figures["comparison"], "comparison of the controllers"),
+        _img(figures["weather"], "outdoor temperature and irradiance"),
+        f"<p>Identification ({esc(ident.signal)} excitation, the study's setting): chosen "
+        f"ARX{esc(ident.selected.label)}; simulation FIT on the test part: {fits}.</p>",
+        _img(figures["identification"], "identification run"),
+    ]
+    for cid in table:
+        parts += [f"<h3>{esc(cid)}</h3>", _img(figures[f"run-{cid}"], f"run of {cid}")]
+    parts.append("</body></html>")
+    return "\n".join(parts)
