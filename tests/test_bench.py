@@ -1,0 +1,172 @@
+"""KPIs against hand-computed series, and the ``hvaclab benchmark`` command."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hvaclab.bench.kpis import KPI_UNITS, TIMING_KPIS, compressor_starts, kpis, peak_demand
+from hvaclab.cli import EXIT_BAD_INPUT, main
+from hvaclab.control.base import ComfortBand
+
+
+def _series(temp, power, command=None, running=None):
+    n = len(temp)
+    command = np.zeros(n) if command is None else np.asarray(command, dtype=float)
+    running = (command > 0) if running is None else np.asarray(running)
+    return pd.DataFrame(
+        {
+            "temp_in": np.asarray(temp, dtype=float),
+            "power_elec": np.asarray(power, dtype=float),
+            "power_cool": 3.0 * np.asarray(power, dtype=float),
+            "command": command,
+            "running": running.astype(int),
+        }
+    )
+
+
+def test_kpis_on_a_hand_computed_series():
+    # Six samples 600 s apart; band 24-27 °C.
+    temp = [26.0, 28.0, 28.0, 26.0, 23.0, 24.0]
+    power = [1000.0, 2000.0, 2000.0, 0.0, 0.0, 500.0]
+    command = [0.5, 1.0, 1.0, 0.0, 0.0, 0.3]
+    k = kpis(_series(temp, power, command), 600.0, ComfortBand(24.0, 27.0))
+    # Energy: (1000 + 2000 + 2000 + 0 + 0 + 500) W x 600 s = 3.3e6 J = 0.91667 kWh.
+    assert k["energy_elec"] == pytest.approx(5500 * 600 / 3.6e6)
+    assert k["cop_mean"] == pytest.approx(3.0)
+    # Above 27: 0, 1, 1, 0 -> trapezoids 0.5 + 1 + 0.5 = 2 K x 600 s = 1/3 K h.
+    assert k["discomfort_hot"] == pytest.approx(2 * 600 / 3600)
+    # Below 24: 0, 1, 0 at samples 3..5 -> 0.5 + 0.5 = 1 K x 600 s = 1/6 K h.
+    assert k["discomfort_cold"] == pytest.approx(600 / 3600)
+    assert k["discomfort"] == pytest.approx(3 * 600 / 3600)
+    assert k["violation_max"] == pytest.approx(1.0)
+    assert k["time_in_band"] == pytest.approx(100 * 3 / 6)  # 26, 26, 24 are inside
+    assert k["compressor_starts"] == 2  # running at the start, then again at the end
+    assert k["speed_travel"] == pytest.approx(0.5 + 0 + 1 + 0 + 0.3)
+    assert k["temp_in_mean"] == pytest.approx(np.mean(temp))
+    assert set(k) == set(KPI_UNITS)
+
+
+def test_peak_demand_is_the_highest_15_minute_average():
+    power = np.array([0.0] * 10 + [3000.0] * 90 + [1000.0] * 100)  # 10 s steps
+    assert peak_demand(power, 10.0) == pytest.approx(3.0)
+    power = np.array([4000.0] * 45 + [0.0] * 100)  # 7.5 min at 4 kW
+    assert peak_demand(power, 10.0) == pytest.approx(2.0)
+    assert compressor_starts([0, 1, 1, 0, 1, 0]) == 2
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    assert main(["benchmark", "--out", str(out)]) == 0
+    return out
+
+
+def test_benchmark_writes_every_file(default_run):
+    out = default_run
+    data = json.loads((out / "kpis.json").read_text())
+    ids = ["on-off", "pi-hysteresis", "pi-variable-setpoint", "pi-variable-setpoint-gradient",
+           "mpc", "mpc-gradient", "mpc-economic"]  # fmt: skip
+    assert list(data["controllers"]) == ids
+    assert data["units"] == KPI_UNITS
+    for cid in ids:
+        assert set(data["controllers"][cid]) == set(KPI_UNITS)
+        assert (out / "timeseries" / f"{cid}.csv").stat().st_size > 100_000
+        assert (out / f"run-{cid}.png").stat().st_size > 10_000
+    for name in ("weather", "identification", "comparison"):
+        assert (out / f"{name}.png").stat().st_size > 10_000
+    csv = pd.read_csv(out / "kpis.csv", index_col="controller")
+    assert list(csv.index) == ids
+    page = (out / "report.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    assert page.count("data:image/png;base64,") == 3 + len(ids)
+    assert "Recommendation" in page
+    assert not list(out.glob(".staging-*"))
+
+
+def test_the_study_headline_on_our_plant(default_run):
+    # Reported whatever it is (docs/study-comparison.md); these assertions only pin the
+    # direction the physics gives: MPC + gradient uses less energy than PI + hysteresis.
+    k = json.loads((default_run / "kpis.json").read_text())["controllers"]
+    assert k["mpc-gradient"]["energy_elec"] < k["pi-hysteresis"]["energy_elec"]
+    assert k["pi-hysteresis"]["energy_elec"] < k["on-off"]["energy_elec"]
+    assert k["mpc-economic"]["discomfort"] < k["mpc-gradient"]["discomfort"]
+
+
+def test_same_seed_gives_identical_kpis_apart_from_timing(tmp_path):
+    args = ["--controllers", "on-off,mpc", "--forecast", "noisy:0.8", "--seed", "3"]
+    first, second = tmp_path / "a", tmp_path / "b"
+    assert main(["benchmark", *args, "--out", str(first)]) == 0
+    assert main(["benchmark", *args, "--out", str(second)]) == 0
+
+    def stripped(folder):
+        data = json.loads((folder / "kpis.json").read_text())
+        data.pop("wall_time_s")
+        for values in data["controllers"].values():
+            for key in TIMING_KPIS:
+                values.pop(key)
+        return data
+
+    assert stripped(first) == stripped(second)
+    other = tmp_path / "c"
+    assert main(["benchmark", "--controllers", "on-off,mpc", "--forecast", "noisy:0.8",
+                 "--seed", "4", "--out", str(other)]) == 0  # fmt: skip
+    assert stripped(other) != stripped(first)  # the seed matters
+
+
+def _bad_inputs(tmp_path):
+    no_temp = tmp_path / "no_temp.csv"
+    no_temp.write_text("time,ghi\n2023-07-15T00:00,0\n2023-07-15T01:00,0\n")
+    unknown_key = tmp_path / "unknown.toml"
+    unknown_key.write_text("[house]\nfloor_area = 120.0\nbasement = true\n")
+    negative = tmp_path / "negative.toml"
+    negative.write_text("[house]\nfloor_area = -50.0\n")
+    bad_toml = tmp_path / "bad.toml"
+    bad_toml.write_text("[house\nfloor_area = 1\n")
+    return {
+        "unknown controller": ["--controllers", "on-off,fuzzy-logic"],
+        "weather without temperature": ["--weather", str(no_temp)],
+        "unknown TOML key": ["--config", str(unknown_key)],
+        "negative floor area": ["--config", str(negative)],
+        "broken TOML": ["--config", str(bad_toml)],
+        "missing config": ["--config", str(tmp_path / "none.toml")],
+        "bad forecast": ["--forecast", "noisy:lots"],
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["unknown controller", "weather without temperature", "unknown TOML key",
+     "negative floor area", "broken TOML", "missing config", "bad forecast"],
+)  # fmt: skip
+def test_bad_options_are_one_error_line_and_leave_no_report(case, tmp_path, capsys):
+    args = _bad_inputs(tmp_path)[case]
+    out = tmp_path / "out"
+    status = main(["benchmark", *args, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == EXIT_BAD_INPUT
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert not (out / "report.html").exists()
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Chromium is not installed")
+def test_report_loads_in_headless_chromium_without_console_errors(default_run, tmp_path):
+    # Chromium's --enable-logging=stderr prints console messages; a broken page (bad image
+    # data, a script error) shows up there as "Uncaught" or ERROR lines from the page.
+    page = (default_run / "report.html").resolve().as_uri()
+    done = subprocess.run(
+        ["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+         "--no-first-run", "--disable-background-networking", "--disable-component-update",
+         "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr",
+         "--v=0", "--dump-dom", page],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0
+    assert "Recommendation" in done.stdout
+    console = [line for line in done.stderr.splitlines() if "CONSOLE" in line]
+    assert not [line for line in console if "Uncaught" in line or "ERROR" in line]
