@@ -41,7 +41,8 @@ def _cvxpy_first_move(model, s: MpcSettings, xa, d, reference, u_prev):
     for i in range(p):
         x.append(a @ x[-1] + b * u[i] + e * d[i])
     y = [c @ x[i] + du * u[i] + dd * d[i] + xa[n] for i in range(1, p + 1)]
-    wy, wu, wdu = s.weight_output / s.output_scale, s.weight_mv / s.mv_scale, s.weight_mv_rate
+    wy, wu = s.weight_output / s.output_scale, s.weight_mv / s.mv_scale
+    wdu = s.weight_mv_rate / s.mv_scale
     cost = sum(cp.square(wy * (reference[i - 1] - y[i - 1])) for i in range(1, p + 1))
     cost += sum(cp.square(wu * (u[i] - s.mv_target)) for i in range(p))
     cost += sum(cp.square(wdu * (u[i] - (u_prev if i == 0 else u[i - 1]))) for i in range(p))
