@@ -81,6 +81,22 @@ COLUMNS = {
 }
 
 
+#: What the time loop records at every step, in the loop's unpacking order.
+_LOG_NAMES = (
+    "command",
+    "speed_rps",
+    "temp_in",
+    "temp_mass",
+    "hum_ratio_in",
+    "power_sens",
+    "power_lat",
+    "cond_rate",
+    "power_cond",
+    "power_comp",
+    "fan_out_fraction",
+)
+
+
 @dataclass(frozen=True)
 class PlantState:
     """Initial state of the plant's slow variables (the unit starts off, its coils at rest)."""
@@ -269,22 +285,7 @@ class Plant:
         self._last_stop = -math.inf
         self._starts = 0
         n = self.n_steps
-        self._log = {
-            name: [0.0] * n
-            for name in (
-                "command",
-                "speed_rps",
-                "temp_in",
-                "temp_mass",
-                "hum_ratio_in",
-                "power_sens",
-                "power_lat",
-                "cond_rate",
-                "power_cond",
-                "power_comp",
-                "fan_out_fraction",
-            )
-        }
+        self._log = {name: [0.0] * n for name in _LOG_NAMES}
         self._last_power_elec = self.heat_pump.power_controls
         self._last_command = 0.0
         return self.observe()
@@ -399,21 +400,8 @@ class Plant:
         temp_out, hum_out = self._temp_out, self._hum_out
         interp = self._interp
         log = self._log
-        names = (
-            "command",
-            "speed_rps",
-            "temp_in",
-            "temp_mass",
-            "hum_ratio_in",
-            "power_sens",
-            "power_lat",
-            "cond_rate",
-            "power_cond",
-            "power_comp",
-            "fan_out_fraction",
-        )
         log_u, log_n, log_ta, log_tm, log_w, log_qs, log_ql, log_mc, log_qc, log_pc, log_fan = (
-            log[name] for name in names
+            log[name] for name in _LOG_NAMES
         )
         targets = np.atleast_1d(command_to_speed(np.asarray(commands), hp)).tolist()
         ta, tm, w = self._x

@@ -10,16 +10,21 @@ import numpy as np
 SECONDS_PER_HOUR = 3600.0
 
 
-def _axes(ax, n: int, height: float = 2.4):
-    if ax is not None:
-        return np.atleast_1d(ax)
+def _new_axes(rows: int, cols: int, figsize, **kwargs):
+    """A new figure's axes, on the non-interactive backend (figures are written to files)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    _, axes = plt.subplots(n, 1, figsize=(9, height * n), sharex=True, constrained_layout=True)
+    _, axes = plt.subplots(rows, cols, figsize=figsize, constrained_layout=True, **kwargs)
     return np.atleast_1d(axes)
+
+
+def _axes(ax, n: int, height: float = 2.4):
+    if ax is not None:
+        return np.atleast_1d(ax)
+    return _new_axes(n, 1, (9, height * n), sharex=True)
 
 
 def plot_plant_run(result, ax=None, band=None, title=None):
@@ -96,12 +101,7 @@ def plot_validation(sweep: dict, ax=None):
     ndarray of Axes
     """
     if ax is None:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+        ax = _new_axes(1, 3, (12, 3.8))
     axes = np.atleast_1d(ax)
     temps = sweep["temps_out"]
     titles = {
@@ -180,12 +180,7 @@ def plot_order_criteria(table, ax=None):
     ndarray of Axes
     """
     if ax is None:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True, constrained_layout=True)
+        ax = _new_axes(2, 1, (11, 6.5), sharex=True)
     axes = np.atleast_1d(ax)
     labels = None
     for output, rows in table.groupby("output", sort=False):
@@ -260,12 +255,7 @@ def plot_weather(weather, ax=None):
     Axes
     """
     if ax is None:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
+        ax = _new_axes(1, 1, (9, 3.2))[0]
     data = weather.data
     hours = (data.index - data.index[0]).total_seconds() / SECONDS_PER_HOUR
     ax.plot(hours, data["temp_out"], color="tab:orange")
@@ -299,12 +289,7 @@ def plot_comparison(runs: dict, kpi_table: dict, setpoint: float, ax=None):
     ndarray of Axes
     """
     if ax is None:
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(1, 3, figsize=(13, 4.2), constrained_layout=True)
+        ax = _new_axes(1, 3, (13, 4.2))
     axes = np.atleast_1d(ax)
     ids = list(runs)
     errors = [runs[i].plant.timeseries["temp_in"].to_numpy() - setpoint for i in ids]
