@@ -290,6 +290,50 @@ def benchmark(
 
 
 @app.command()
+def sweep(
+    config: Annotated[
+        Path | None, typer.Argument(help="Campaign TOML file (or --example).")
+    ] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder (the results store).")] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Address of a running Dask scheduler.")
+    ] = None,
+    serial: Annotated[bool, typer.Option(help="Run without Dask (debugging).")] = False,
+    workers: Annotated[
+        int | None, typer.Option(help="Local workers (default: the machine's cores).")
+    ] = None,
+    example: Annotated[bool, typer.Option(help="Run the built-in example campaign.")] = False,
+    limit: Annotated[int | None, typer.Option(help="Run only the first N cases.")] = None,
+    report: Annotated[
+        bool, typer.Option(help="Aggregate the store in --out into tables and figures.")
+    ] = False,
+):
+    """A campaign over climates, houses, units, controllers, forecast errors and seeds.
+
+    Runs on Dask (a local cluster, or --scheduler), commits every finished case to the store in
+    --out, and skips finished cases when rerun.
+    """
+    from hvaclab.bench.sweep import sweep_command
+
+    sweep_command(
+        config=config, out=out if out is not None else _out_dir(None, "sweep"),
+        scheduler=scheduler, serial=serial, workers=workers, example=example, limit=limit,
+        report=report, console=_console(),
+    )  # fmt: skip
+
+
+@app.command()
+def serve(
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="TCP port (BOPTEST v0.x used 5000).")] = 5000,
+):
+    """The plant as a BOPTEST-compatible HTTP service (test case residential_cooling)."""
+    from hvaclab.interfaces.server import serve as run_server
+
+    run_server(host=host, port=port)
+
+
+@app.command()
 def validate(
     out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
 ):
