@@ -921,17 +921,18 @@ def check_address(host: str, port: int, *, allow_zero_port: bool = False) -> tup
 
 
 def _listen(host: str, port: int) -> socket.socket:
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = None
     try:
         infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
-        family = infos[0][0]
-        sock = socket.socket(family, socket.SOCK_STREAM)
+        sock = socket.socket(infos[0][0], socket.SOCK_STREAM)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         # Accepted connections inherit this; without it a response's header and body writes
         # meet the client's delayed ACK (Nagle) and every request takes about 40 ms.
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         sock.bind(infos[0][4])
     except OSError as exc:
+        if sock is not None:
+            sock.close()
         raise ConfigError(f"cannot listen on {host}:{port} ({exc})") from None
     sock.listen(128)
     sock.set_inheritable(True)
