@@ -75,7 +75,12 @@ def parse_controllers(spec: str | None) -> tuple[str, ...]:
     return ids
 
 
-def _controller(cid: str, config: BenchmarkConfig, models: dict):
+def make_controller(cid: str, config: BenchmarkConfig, models: dict):
+    """
+    A controller for a benchmark or sweep case: its settings from the config, the comfort
+    band where it uses one, and the models identified on the case's plant for the MPCs
+    (``models["mpc"]``: StateSpaceModel; ``models["economic"]``: (model, power model)).
+    """
     from hvaclab.control import make
 
     settings = dict(config.controllers.get(cid, {}))
@@ -149,7 +154,7 @@ def run_benchmark(
         tick("identification (mpc-economic)")
     runs, table = {}, {}
     for cid in controllers:
-        controller = _controller(cid, config, models)
+        controller = make_controller(cid, config, models)
         run = run_closed_loop(controller, plant, provider, seed=seed)
         runs[cid] = run
         table[cid] = kpis(run.plant.timeseries, plant.dt, config.band, run.controller_log)

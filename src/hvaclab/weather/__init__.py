@@ -8,9 +8,16 @@ Weather for hvaclab: the :class:`Weather` data model, the bundled study profile 
 
 from __future__ import annotations
 
+import functools
+
 from hvaclab.weather.core import Weather, validate_weather_frame
-from hvaclab.weather.profiles import bundled_names, tirana_2023_07
+from hvaclab.weather.profiles import BUNDLED, bundled_names, tirana_2023_07
 from hvaclab.weather.readers import load_weather, read_csv, read_epw
+from hvaclab.weather.synthetic import synthetic_names, synthetic_profile
+
+# The synthetic design-day climates are bundled too (registered here: synthetic imports
+# profiles, so profiles cannot import it).
+BUNDLED.update({name: functools.partial(synthetic_profile, name) for name in synthetic_names()})
 
 __all__ = [
     "Weather",
@@ -18,6 +25,7 @@ __all__ = [
     "load_weather",
     "read_csv",
     "read_epw",
+    "synthetic_profile",
     "tirana_2023_07",
     "validate_weather_frame",
 ]

@@ -1,0 +1,698 @@
+"""
+Sweep campaigns: the TOML file, its expansion into cases, and each case's stable id.
+
+A campaign is a list of cases. Each case is one closed-loop run: a weather period, a house, a
+unit (the base unit scaled by ``unit_scale``), a controller, a forecast error and a seed. The
+file gives them as axes expanded to their product (``[axes]``), as explicit cases
+(``[[cases]]``), or both::
+
+    [campaign]
+    name = "climates"          # label stored with every result (default: the file's stem)
+    dt = 10.0                  # plant step [s]
+    timeseries = false         # also keep each run's time series (Parquet)
+    batch_size = 0             # cases per Dask task; 0 chooses one
+
+    [axes]                     # every key optional; the defaults are shown
+    weather = ["tirana-2023-07"]          # names, files, or {file = "x.epw", start = "07-15"}
+    house = ["default"]                   # presets (HOUSE_PRESETS, [houses.NAME]) or tables
+    unit_scale = [1.0]                    # see scaled_heat_pump
+    controllers = [...]                   # default: the seven of hvaclab benchmark
+    forecast_rmse = [0.0]                 # [K]; 0 is the perfect forecast
+    seeds = [0]
+
+    [[cases]]                  # explicit cases: the same keys, singular, one value each
+    weather = "hot-dry"
+    controller = "mpc"
+    forecast_rmse = 1.0
+    seed = 4
+
+    [houses.leaky]             # a named house: HouseParams fields
+    air_changes = 1.5
+
+    [heat_pump]                # the base unit: HeatPumpParams fields (before unit_scale)
+    [comfort]                  # lower, upper [°C]
+    [controllers.mpc]          # settings per controller id, as in hvaclab benchmark
+
+Every unknown section or key is a :class:`~hvaclab.errors.ConfigError` that names it.
+
+A case's id is the first 16 hex digits of the SHA-256 of its canonical settings
+(:meth:`Case.settings`): JSON with sorted keys, numbers as floats where the setting is a
+float, house and unit given as their differences from hvaclab's defaults (so a preset and the
+same values written inline share an id), weather files as absolute paths, and only the
+settings of the case's own controller. The id does not include the hvaclab version (stored
+beside each result instead), so an upgrade resumes a campaign instead of restarting it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+from hvaclab.errors import ConfigError, InputFileError
+
+#: Version of the canonical settings; part of every id (bump it only to invalidate all ids).
+SETTINGS_SCHEMA = 1
+#: Hex digits of SHA-256 kept in an id (64 bits: no collision in any realistic store).
+ID_DIGITS = 16
+#: Sections of a campaign file.
+SECTIONS = ("campaign", "axes", "cases", "houses", "heat_pump", "comfort", "controllers")
+#: Keys of [campaign].
+CAMPAIGN_KEYS = ("name", "dt", "timeseries", "batch_size")
+#: Keys of [axes], and the matching key of an explicit case.
+AXES = {
+    "weather": "weather",
+    "house": "house",
+    "unit_scale": "unit_scale",
+    "controllers": "controller",
+    "forecast_rmse": "forecast_rmse",
+    "seeds": "seed",
+}
+#: Keys of a weather table.
+WEATHER_KEYS = ("name", "file", "start", "hours")
+#: Length of a weather period when none is given. [h]
+HOURS_DEFAULT = 48.0
+#: Accepted range of ``unit_scale``. [-]
+UNIT_SCALE_RANGE = (0.25, 4.0)
+#: Accepted range of ``forecast_rmse`` (the noisy forecast's). [K]
+FORECAST_RMSE_RANGE = (0.0, 10.0)
+#: Longest plant step. [s]
+DT_MAX = 600.0
+#: HeatPumpParams fields multiplied by ``unit_scale``.
+SCALED_FIELDS = (
+    "displacement",
+    "ua_evap",
+    "ua_cond",
+    "airflow_in",
+    "airflow_out",
+    "power_fan_in",
+    "power_fan_out",
+)
+#: Built-in house presets, as changes to :class:`~hvaclab.plant.house.HouseParams`:
+#:
+#: - ``default``: the default 120 m2 single-storey house of 1990-2010 masonry, medium mass;
+#: - ``insulated``: the same house to a post-2015 envelope (walls 0.35, roof 0.25, low-e
+#:   double glazing 1.4 W/(m2 K) with g = 0.5, tighter: 0.5 air changes per hour);
+#: - ``light``: the default envelope with ISO 13790 light mass (timber frame);
+#: - ``heavy``: the default envelope with ISO 13790 heavy mass (solid masonry, concrete slabs).
+HOUSE_PRESETS: dict[str, dict] = {
+    "default": {},
+    "insulated": {
+        "u_wall": 0.35,
+        "u_roof": 0.25,
+        "u_window": 1.4,
+        "g_window": 0.5,
+        "air_changes": 0.5,
+    },
+    "light": {"mass_class": "light"},
+    "heavy": {"mass_class": "heavy"},
+}
+#: Controllers that need the study's PRBS model, and the one that needs the economic models.
+MPC_MODEL_USERS = ("mpc", "mpc-gradient")
+ECONOMIC_MODEL_USERS = ("mpc-economic",)
+
+
+def _canonical_json(value) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+
+
+def settings_hash(value, digits: int = ID_DIGITS) -> str:
+    """First ``digits`` hex digits of the SHA-256 of ``value``'s canonical JSON."""
+    return hashlib.sha256(_canonical_json(value).encode("utf-8")).hexdigest()[:digits]
+
+
+def _frozen(value):
+    """Lists to tuples and dicts to sorted pairs, recursively (hashable, order-free)."""
+    if isinstance(value, dict):
+        return tuple(sorted((k, _frozen(v)) for k, v in value.items()))
+    if isinstance(value, list | tuple):
+        return tuple(_frozen(v) for v in value)
+    return value
+
+
+def _thawed(pairs) -> dict:
+    """Inverse of :func:`_frozen` for a settings table (tuples stay tuples)."""
+    return {k: (_thawed(v) if _is_pairs(v) else v) for k, v in pairs}
+
+
+def _is_pairs(value) -> bool:
+    return (
+        isinstance(value, tuple)
+        and len(value) > 0
+        and all(isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str) for p in value)
+    )
+
+
+def _table(pairs) -> dict:
+    """A settings table of sorted pairs as a JSON object (empty: ``{}``)."""
+    return {k: _jsonable(v) for k, v in pairs}
+
+
+def _jsonable(value):
+    if _is_pairs(value):
+        return {k: _jsonable(v) for k, v in value}
+    if isinstance(value, tuple | list):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+@dataclass(frozen=True)
+class WeatherSpec:
+    """Where a case's weather comes from."""
+
+    name: str | None = None
+    """A bundled or synthetic profile name (exactly one of `name` and `file` is set)."""
+    file: str | None = None
+    """Absolute path of an ``.epw`` or ``.csv`` file."""
+    start: str | None = None
+    """First day ``MM-DD`` (00:00 local); ``None``: the first stamp."""
+    hours: float = HOURS_DEFAULT
+    """Length of the period. [h]"""
+
+    @property
+    def label(self) -> str:
+        """Short label for tables: the name or the file's stem, then ``@start`` if given."""
+        base = self.name if self.name is not None else Path(self.file).stem
+        base += f"@{self.start}" if self.start else ""
+        return base if self.hours == HOURS_DEFAULT else f"{base}/{self.hours:g}h"
+
+    def settings(self) -> dict:
+        """Canonical settings (part of the case id)."""
+        source = {"name": self.name} if self.name is not None else {"file": self.file}
+        return {**source, "start": self.start, "hours": self.hours}
+
+    def load(self):
+        """
+        The weather period (synthetic, bundled or read from the file).
+
+        Raises
+        ------
+        WeatherError, InputFileError
+            If the file is missing, unreadable or the period is not in it.
+        """
+        from hvaclab.weather import load_weather
+        from hvaclab.weather.synthetic import CLIMATES, synthetic_profile
+
+        if self.name is not None and self.name in CLIMATES:
+            return synthetic_profile(self.name).select(self.start, self.hours)
+        spec = self.name if self.name is not None else self.file
+        return load_weather(spec, start=self.start, hours=self.hours)
+
+
+def scaled_heat_pump(params, scale: float):
+    """
+    A unit ``scale`` times the size of ``params``.
+
+    Parameters
+    ----------
+    params : HeatPumpParams
+        The base unit.
+    scale : float
+        Size factor. [-]
+
+    Returns
+    -------
+    HeatPumpParams
+        Displacement, both coil conductances, both nominal air flows and both fan powers
+        multiplied by ``scale`` (:data:`SCALED_FIELDS`); speeds, efficiencies, time constants,
+        standby power and controls unchanged.
+
+    Notes
+    -----
+    Scaling the swept volume, the coils' UA and their air flows together keeps the specific
+    quantities (UA per air flow, refrigerant flow per UA) and hence the cycle's temperatures:
+    capacity and compressor power scale by about ``scale`` and the COP stays about the same.
+    The coils' thermal lags (``tau_evap``, ``tau_cond``) are kept, as for a family of units
+    built on one platform.
+    """
+    return params.replace(**{name: getattr(params, name) * scale for name in SCALED_FIELDS})
+
+
+@dataclass(frozen=True)
+class Case:
+    """One closed-loop run of a campaign."""
+
+    weather: WeatherSpec
+    """The weather period."""
+    house: str = "default"
+    """House label: the preset's name, or ``custom-<hash>`` for an inline table."""
+    house_overrides: tuple = ()
+    """Changes to the default HouseParams, as sorted ``(field, value)`` pairs."""
+    heat_pump_overrides: tuple = ()
+    """Changes to the default HeatPumpParams (before scaling), as sorted pairs."""
+    unit_scale: float = 1.0
+    """Size of the unit relative to the base unit (:func:`scaled_heat_pump`). [-]"""
+    controller: str = "pi-hysteresis"
+    """Controller id."""
+    controller_settings: tuple = ()
+    """Settings of this controller, as sorted pairs."""
+    forecast_rmse: float = 0.0
+    """RMSE of the noisy temperature forecast far ahead; 0 is the perfect forecast. [K]"""
+    seed: int = 0
+    """Seed of the controller and of the forecast errors."""
+    dt: float = 10.0
+    """Plant step. [s]"""
+    comfort: tuple[float, float] = (24.0, 27.0)
+    """Comfort band (lower, upper). [°C]"""
+
+    def settings(self) -> dict:
+        """Canonical settings: everything that determines the run (its id is their hash)."""
+        return {
+            "schema": SETTINGS_SCHEMA,
+            "weather": self.weather.settings(),
+            "house": _table(self.house_overrides),
+            "heat_pump": _table(self.heat_pump_overrides),
+            "unit_scale": self.unit_scale,
+            "controller": self.controller,
+            "controller_settings": _table(self.controller_settings),
+            "forecast_rmse": self.forecast_rmse,
+            "seed": self.seed,
+            "dt": self.dt,
+            "comfort": {"lower": self.comfort[0], "upper": self.comfort[1]},
+        }
+
+    @cached_property
+    def id(self) -> str:
+        """Stable id: hash of :meth:`settings`."""
+        return settings_hash(self.settings())
+
+    @cached_property
+    def plant_key(self) -> str:
+        """Hash of what determines the plant (weather, house, unit, step): the
+        identification is shared by all cases with the same key."""
+        s = self.settings()
+        return settings_hash({k: s[k] for k in ("weather", "house", "heat_pump", "unit_scale",
+                                                "dt")})  # fmt: skip
+
+    @property
+    def models_needed(self) -> frozenset[str]:
+        """Identified models the controller needs: ``"mpc"``, ``"economic"`` or none."""
+        if self.controller in MPC_MODEL_USERS:
+            return frozenset({"mpc"})
+        if self.controller in ECONOMIC_MODEL_USERS:
+            return frozenset({"economic"})
+        return frozenset()
+
+    @property
+    def forecast(self) -> str:
+        """Forecast spelling for :func:`~hvaclab.sim.forecast_provider`."""
+        return "perfect" if self.forecast_rmse == 0.0 else f"noisy:{self.forecast_rmse!r}"
+
+    def house_params(self):
+        """The house (:class:`~hvaclab.plant.house.HouseParams`)."""
+        from hvaclab.plant.house import HouseParams
+
+        return HouseParams(**dict(self.house_overrides))
+
+    def heat_pump_params(self):
+        """The scaled unit (:class:`~hvaclab.plant.heat_pump.HeatPumpParams`)."""
+        from hvaclab.plant.heat_pump import HeatPumpParams
+
+        return scaled_heat_pump(HeatPumpParams(**dict(self.heat_pump_overrides)),
+                                self.unit_scale)  # fmt: skip
+
+    def band(self):
+        """The comfort band (:class:`~hvaclab.control.base.ComfortBand`)."""
+        from hvaclab.control.base import ComfortBand
+
+        return ComfortBand(*self.comfort)
+
+    def controller_config(self):
+        """A BenchmarkConfig carrying this case's plant, band and controller settings."""
+        from hvaclab.bench.config import BenchmarkConfig
+
+        return BenchmarkConfig(
+            house=self.house_params(),
+            heat_pump=self.heat_pump_params(),
+            band=self.band(),
+            controllers={self.controller: _thawed(self.controller_settings)},
+        )
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A named list of cases and how to run them."""
+
+    name: str
+    """Label stored with every result."""
+    cases: tuple[Case, ...]
+    """The cases, in file order (axes product first, the innermost axis varying fastest, then
+    the explicit cases); duplicates (same id) kept once."""
+    timeseries: bool = False
+    """Also store each run's plant time series as Parquet."""
+    batch_size: int = 0
+    """Cases per Dask task; 0 lets the sweep choose."""
+    source: str = ""
+    """Where the campaign came from (a path, or ``"example"``)."""
+    duplicates: int = field(default=0, compare=False)
+    """How many cases were dropped as duplicates of earlier ones."""
+
+    def limited(self, limit: int | None) -> Campaign:
+        """The first ``limit`` cases (all if ``None``)."""
+        if limit is None:
+            return self
+        if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+            raise ConfigError(f"--limit {limit!r} must be a positive whole number")
+        return dataclasses.replace(self, cases=self.cases[:limit])
+
+
+# --- parsing -----------------------------------------------------------------------------
+
+
+def _check_keys(table, allowed, where: str) -> None:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table, got {type(table).__name__}")
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ConfigError(
+            f"unknown key(s) {', '.join(unknown)} in {where}; expected some of "
+            f"{', '.join(allowed)}"
+        )
+
+
+def _number(value, where: str, low: float, high: float, *, low_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(f"{where} = {value!r} is not a number")
+    ok = (low < value if low_open else low <= value) and value <= high
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise ConfigError(f"{where} = {value!r} is outside {bracket}{low:g}, {high:g}]")
+    return float(value)
+
+
+def _overrides(cls, values: dict, where: str) -> tuple:
+    """Validated changes to a parameter dataclass's defaults, as sorted pairs."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    _check_keys(values, tuple(fields), where)
+    defaults = cls()
+    normal = {}
+    for name, value in values.items():
+        default = getattr(defaults, name)
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)  # 120 and 120.0 are the same setting, and the same id
+        if value != default:
+            normal[name] = value
+    try:
+        cls(**normal)
+    except TypeError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    return tuple(sorted(normal.items()))
+
+
+class _Parser:
+    """Reads one campaign table (from a file or the built-in example)."""
+
+    def __init__(self, data: dict, where: str, base: Path):
+        from hvaclab.bench.benchmark import DEFAULT_CONTROLLERS
+        from hvaclab.control import registered
+        from hvaclab.control.base import ComfortBand
+        from hvaclab.plant.heat_pump import HeatPumpParams
+        from hvaclab.plant.house import HouseParams
+
+        self.where, self.base = where, base
+        self.default_controllers = DEFAULT_CONTROLLERS
+        self.registered = registered()
+        _check_keys(data, SECTIONS, f"{where} (sections)")
+        self.data = data
+        head = data.get("campaign", {})
+        _check_keys(head, CAMPAIGN_KEYS, f"{where} [campaign]")
+        self.name = head.get("name", Path(where).stem)
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ConfigError(f"{where} [campaign] name must be a non-empty string")
+        self.dt = _number(head.get("dt", 10.0), f"{where} [campaign] dt", 0.0, DT_MAX,
+                          low_open=True)  # fmt: skip
+        self.timeseries = head.get("timeseries", False)
+        if not isinstance(self.timeseries, bool):
+            raise ConfigError(f"{where} [campaign] timeseries must be true or false")
+        self.batch_size = head.get("batch_size", 0)
+        if (
+            isinstance(self.batch_size, bool)
+            or not isinstance(self.batch_size, int)
+            or (self.batch_size < 0)
+        ):
+            raise ConfigError(f"{where} [campaign] batch_size must be a whole number >= 0")
+        self.heat_pump = _overrides(HeatPumpParams, data.get("heat_pump", {}),
+                                    f"{where} [heat_pump]")  # fmt: skip
+        comfort = data.get("comfort", {})
+        _check_keys(comfort, ("lower", "upper"), f"{where} [comfort]")
+        try:
+            band = ComfortBand(**{k: float(_number(v, f"{where} [comfort] {k}", -1e9, 1e9))
+                                  for k, v in comfort.items()})  # fmt: skip
+        except ConfigError as exc:
+            raise ConfigError(f"{where} [comfort]: {exc}") from None
+        self.comfort = (band.lower, band.upper)
+        controllers = data.get("controllers", {})
+        _check_keys(controllers, self.registered, f"{where} [controllers]")
+        for cid, settings in controllers.items():
+            if not isinstance(settings, dict):
+                raise ConfigError(f"{where} [controllers.{cid}] must be a table of settings")
+        self.controller_settings = {cid: _frozen(s) for cid, s in controllers.items()}
+        houses = data.get("houses", {})
+        if not isinstance(houses, dict):
+            raise ConfigError(f"{where} [houses] must hold tables [houses.NAME]")
+        self.houses = {name: _overrides(HouseParams, values, f"{where} house preset {name!r}")
+                       for name, values in HOUSE_PRESETS.items()}  # fmt: skip
+        for name, values in houses.items():
+            if name in HOUSE_PRESETS:
+                raise ConfigError(f"{where} [houses.{name}] redefines a built-in house preset")
+            self.houses[name] = _overrides(HouseParams, values, f"{where} [houses.{name}]")
+
+    # -- one value of each axis -----------------------------------------------------------
+
+    def weather(self, value, where: str) -> WeatherSpec:
+        from hvaclab.weather import bundled_names
+        from hvaclab.weather.synthetic import synthetic_names
+
+        names = (*bundled_names(), *(n for n in synthetic_names() if n not in bundled_names()))
+        table = value if isinstance(value, dict) else None
+        if table is None:
+            if not isinstance(value, str):
+                raise ConfigError(f"{where}: weather {value!r} must be a name, path or table")
+            table = {"name": value} if value in names else {"file": value}
+        _check_keys(table, WEATHER_KEYS, f"{where} weather table")
+        if ("name" in table) == ("file" in table):
+            raise ConfigError(f"{where}: a weather table needs exactly one of name and file")
+        start = table.get("start")
+        if start is not None and not isinstance(start, str):
+            raise ConfigError(f"{where}: weather start {start!r} must be a string 'MM-DD'")
+        if start is not None:
+            from hvaclab.weather.core import _parse_month_day
+
+            _parse_month_day(start, where)
+        hours = _number(table.get("hours", HOURS_DEFAULT), f"{where} weather hours", 0.0,
+                        24.0 * 366, low_open=True)  # fmt: skip
+        if "name" in table:
+            if table["name"] not in names:
+                raise ConfigError(
+                    f"{where}: unknown weather {table['name']!r}; expected a profile "
+                    f"({', '.join(names)}) or a file ending in .epw or .csv"
+                )
+            return WeatherSpec(name=table["name"], start=start, hours=hours)
+        path = table["file"]
+        if not isinstance(path, str) or Path(path).suffix.lower() not in (".epw", ".csv"):
+            raise ConfigError(
+                f"{where}: unknown weather {path!r}; expected a profile ({', '.join(names)}) "
+                "or a file ending in .epw or .csv"
+            )
+        # Absolute, so the same relative name in two campaign folders is two settings.
+        full = Path(path).expanduser()
+        full = full if full.is_absolute() else self.base / full
+        return WeatherSpec(file=os.path.abspath(full), start=start, hours=hours)
+
+    def house(self, value, where: str) -> tuple[str, tuple]:
+        from hvaclab.plant.house import HouseParams
+
+        if isinstance(value, str):
+            if value not in self.houses:
+                raise ConfigError(
+                    f"{where}: unknown house {value!r}; expected a preset "
+                    f"({', '.join(self.houses)}) or a table of HouseParams fields"
+                )
+            return value, self.houses[value]
+        overrides = _overrides(HouseParams, value, f"{where} house")
+        return f"custom-{settings_hash(_table(overrides), 6)}", overrides
+
+    def unit_scale(self, value, where: str) -> float:
+        from hvaclab.plant.heat_pump import HeatPumpParams
+
+        scale = _number(value, f"{where} unit_scale", *UNIT_SCALE_RANGE)
+        try:
+            scaled_heat_pump(HeatPumpParams(**dict(self.heat_pump)), scale)
+        except ConfigError as exc:
+            raise ConfigError(
+                f"{where}: unit_scale {scale:g} gives an invalid unit ({exc})"
+            ) from None
+        return scale
+
+    def controller(self, value, where: str) -> str:
+        if value not in self.registered:
+            raise ConfigError(
+                f"{where}: unknown controller {value!r}; expected one of "
+                f"{', '.join(self.registered)}"
+            )
+        return value
+
+    def forecast_rmse(self, value, where: str) -> float:
+        return _number(value, f"{where} forecast_rmse", *FORECAST_RMSE_RANGE)
+
+    def seed(self, value, where: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"{where}: seed {value!r} must be a whole number >= 0")
+        return value
+
+    # -- cases ----------------------------------------------------------------------------
+
+    def case(self, values: dict, where: str) -> Case:
+        house, house_overrides = values["house"]
+        return Case(
+            weather=values["weather"],
+            house=house,
+            house_overrides=house_overrides,
+            heat_pump_overrides=self.heat_pump,
+            unit_scale=values["unit_scale"],
+            controller=values["controller"],
+            controller_settings=self.controller_settings.get(values["controller"], ()),
+            forecast_rmse=values["forecast_rmse"],
+            seed=values["seed"],
+            dt=self.dt,
+            comfort=self.comfort,
+        )
+
+    def parse_one(self, key: str, value, where: str):
+        return getattr(self, key)(value, where)
+
+    def defaults(self) -> dict:
+        return {
+            "weather": ["tirana-2023-07"],
+            "house": ["default"],
+            "unit_scale": [1.0],
+            "controllers": list(self.default_controllers),
+            "forecast_rmse": [0.0],
+            "seeds": [0],
+        }
+
+    def cases(self) -> list[Case]:
+        where = self.where
+        out: list[Case] = []
+        if "axes" not in self.data and "cases" not in self.data:
+            raise ConfigError(f"{where}: no cases; give an [axes] table or [[cases]] tables")
+        if "axes" in self.data:
+            axes = self.data["axes"]
+            _check_keys(axes, tuple(AXES), f"{where} [axes]")
+            lists = {}
+            for axis, default in self.defaults().items():
+                values = axes.get(axis, default)
+                if not isinstance(values, list) or not values:
+                    raise ConfigError(f"{where} [axes] {axis} must be a non-empty list")
+                key = AXES[axis]
+                lists[key] = [self.parse_one(key, v, f"{where} [axes] {axis}") for v in values]
+            for combo in itertools.product(*lists.values()):
+                out.append(self.case(dict(zip(lists, combo, strict=True)), where))
+        explicit = self.data.get("cases", [])
+        if not isinstance(explicit, list):
+            raise ConfigError(f"{where}: cases must be an array of tables [[cases]]")
+        singular = {AXES[a]: d[0] for a, d in self.defaults().items()}
+        singular["controller"] = None
+        for i, table in enumerate(explicit):
+            at = f"{where} [[cases]] #{i + 1}"
+            _check_keys(table, tuple(singular), at)
+            if "controller" not in table:
+                raise ConfigError(f"{at}: missing key controller")
+            values = {key: self.parse_one(key, table.get(key, default), at)
+                      for key, default in singular.items()}  # fmt: skip
+            out.append(self.case(values, at))
+        return out
+
+
+def parse_campaign(data: dict, where: str = "campaign", base: Path | None = None) -> Campaign:
+    """
+    A campaign from a parsed TOML table.
+
+    Parameters
+    ----------
+    data : dict
+        The TOML document.
+    where : str
+        Its name in messages (the file path).
+    base : Path, optional
+        Folder that relative weather paths are relative to (default: the working folder).
+
+    Returns
+    -------
+    Campaign
+
+    Raises
+    ------
+    ConfigError
+        An unknown section or key (named), a bad value, an unknown controller, house or
+        profile name. Weather files are not opened here: a missing or unreadable one makes
+        its cases fail when they run.
+    """
+    parser = _Parser(data, where, Path(base) if base is not None else Path.cwd())
+    expanded = parser.cases()
+    seen, cases = set(), []
+    for case in expanded:
+        if case.id not in seen:
+            seen.add(case.id)
+            cases.append(case)
+    return Campaign(
+        name=parser.name,
+        cases=tuple(cases),
+        timeseries=parser.timeseries,
+        batch_size=parser.batch_size,
+        source=where,
+        duplicates=len(expanded) - len(cases),
+    )
+
+
+def load_campaign(path) -> Campaign:
+    """
+    Read and validate a campaign TOML file (see the module docstring for the format).
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or unreadable.
+    ConfigError
+        Invalid TOML, an unknown section or key, or a bad value.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(f"campaign file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise InputFileError(f"campaign file {path} cannot be read: {exc}") from None
+    return parse_campaign(data, str(path), path.resolve().parent)
+
+
+#: The built-in campaign of ``hvaclab sweep --example``: the Tirana profile and the three
+#: synthetic design days x the seven controllers x three forecast errors x three seeds
+#: (4 x 7 x 3 x 3 = 252 cases of 48 h).
+EXAMPLE_TOML = """\
+[campaign]
+name = "example"
+
+[axes]
+weather = ["tirana-2023-07", "hot-dry", "hot-humid", "temperate"]
+controllers = ["on-off", "pi-hysteresis", "pi-variable-setpoint",
+               "pi-variable-setpoint-gradient", "mpc", "mpc-gradient", "mpc-economic"]
+forecast_rmse = [0.0, 0.5, 1.0]
+seeds = [0, 1, 2]
+"""
+
+
+def example_campaign() -> Campaign:
+    """The built-in campaign (:data:`EXAMPLE_TOML`)."""
+    return parse_campaign(tomllib.loads(EXAMPLE_TOML), "example")

@@ -1,0 +1,814 @@
+"""
+Sweeps: run a campaign's cases in parallel on Dask (or serially), commit each result to the
+store as it arrives, resume where a previous run stopped, and aggregate the store into tables
+and figures.
+
+Execution
+---------
+The cases are grouped by plant (weather, house, unit, step; :attr:`Case.plant_key`). For each
+group whose controllers need identified models, one identification task runs first (the
+study's PRBS model for ``mpc`` / ``mpc-gradient``, the economic models for ``mpc-economic``);
+its result is handed to every batch of that group that needs it, so identification runs once
+per plant however many workers there are. Cases run in batches of a few (one Dask task each),
+which amortises the per-task overhead; each worker keeps the plants it built
+(:data:`PLANT_CACHE_SIZE`), so a batch pays the plant set-up once. A failing case (an
+unreadable weather file, a solver error, ...) comes back as ``failed`` with its message; the
+rest go on. Only the driver writes the store.
+
+Dask is imported only when a sweep runs on it (``pip install hvaclab[sweep]``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from hvaclab.bench.campaign import Campaign, Case, example_campaign, load_campaign
+from hvaclab.bench.kpis import KPI_UNITS, TIMING_KPIS
+from hvaclab.errors import ConfigError
+
+#: Plants each worker keeps built (an LRU cache keyed by plant key).
+PLANT_CACHE_SIZE = 4
+#: Largest automatic batch (cases per task): four 48 h runs take about 1.2 s, against a
+#: per-task cost of a few ms to some tens of ms (a scheduler round trip and a commit).
+BATCH_MAX = 4
+#: Tasks per worker the automatic batch size aims for: the last tasks leave workers idle
+#: for at most one batch, so small campaigns get small batches.
+TASKS_PER_WORKER = 12
+#: Default output folder (the command-line contract: ``results/<command>``).
+DEFAULT_OUT = Path("results") / "sweep"
+#: How long a sweep waits for a scheduler's first worker. [s]
+WORKER_TIMEOUT = 60.0
+#: The baseline of the savings table.
+BASELINE = "pi-hysteresis"
+#: Controllers of the forecast-error table and figure (those that read the forecast).
+FORECAST_CONTROLLERS = ("mpc", "mpc-gradient", "mpc-economic", "pi-variable-setpoint-gradient")
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a sweep did."""
+
+    done: int
+    """Cases finished in this run."""
+    failed: int
+    """Cases that failed in this run (each recorded with its message)."""
+    skipped: int
+    """Cases already finished in the store (not run again)."""
+    total: int
+    """Cases of the campaign (after ``limit``)."""
+    wall_time_s: float
+    """Wall time of the run, cluster start included. [s]"""
+    mode: str
+    """``serial``, ``local:N`` (a LocalCluster of N workers) or the scheduler's address."""
+    out: str
+    """Output folder."""
+
+    def as_dict(self) -> dict:
+        """The summary as a plain dict."""
+        return dict(self.__dict__)
+
+
+# --- worker side -------------------------------------------------------------------------
+
+_PLANTS: OrderedDict = OrderedDict()
+
+
+def _worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _worker_version() -> str:
+    """hvaclab's version on a worker (also makes the worker import hvaclab)."""
+    from hvaclab import __version__
+    from hvaclab.bench import benchmark  # noqa: F401 - warm the imports a case needs
+
+    return __version__
+
+
+def _error_text(exc: BaseException) -> str:
+    text = str(exc).strip() or "(no message)"
+    return f"{type(exc).__name__}: {text}"
+
+
+def plant_for(case: Case):
+    """The case's plant, from this process's cache (built on first use)."""
+    from hvaclab.plant.plant import Plant
+
+    key = case.plant_key
+    plant = _PLANTS.get(key)
+    if plant is not None:
+        _PLANTS.move_to_end(key)
+        return plant
+    plant = Plant(case.house_params(), case.heat_pump_params(), case.weather.load(), dt=case.dt)
+    _PLANTS[key] = plant
+    while len(_PLANTS) > PLANT_CACHE_SIZE:
+        _PLANTS.popitem(last=False)
+    return plant
+
+
+def identify_models(case: Case, needs) -> dict:
+    """
+    Identify the models the controllers of a plant group need, on the case's plant.
+
+    Parameters
+    ----------
+    case : Case
+        Any case of the group (only its plant is used).
+    needs : iterable of str
+        ``"mpc"`` (the study's PRBS model) and/or ``"economic"`` (``mpc-economic``'s).
+
+    Returns
+    -------
+    dict
+        ``models`` as :func:`hvaclab.bench.benchmark.make_controller` expects them.
+    """
+    from hvaclab.control.economic import economic_models
+    from hvaclab.ident.pipeline import identify
+
+    plant = plant_for(case)
+    models = {}
+    if "mpc" in needs:
+        models["mpc"] = identify(signal="prbs", plant=plant).system
+    if "economic" in needs:
+        model, power, _ = economic_models(plant)
+        models["economic"] = (model, power)
+    return models
+
+
+def _identify_task(case: Case, needs: tuple[str, ...]) -> dict:
+    """Identification of one plant group: ``{"models": ...}`` or ``{"error": message}``."""
+    try:
+        return {"models": identify_models(case, needs), "error": None}
+    except Exception as exc:  # recorded against the group's cases, never raised
+        return {"models": None, "error": _error_text(exc)}
+
+
+def run_case(case: Case, models: dict | None, *, timeseries: bool = False) -> dict:
+    """
+    Run one case and compute its KPIs; never raises for a failing case.
+
+    Parameters
+    ----------
+    case : Case
+    models : dict or None
+        Identified models (:func:`identify_models`) if the controller needs them.
+    timeseries : bool
+        Return the plant time series too.
+
+    Returns
+    -------
+    dict
+        ``case_id``, ``status`` (``done`` or ``failed``), ``kpis`` (dict or None), ``error``
+        (message or None), ``wall_time_s`` [s], ``worker`` and ``timeseries`` (DataFrame or
+        None).
+    """
+    from hvaclab.bench.benchmark import make_controller
+    from hvaclab.bench.kpis import kpis
+    from hvaclab.sim import forecast_provider, run_closed_loop
+
+    start = time.perf_counter()
+    out = {"case_id": case.id, "status": "failed", "kpis": None, "error": None,
+           "worker": _worker_name(), "timeseries": None}  # fmt: skip
+    try:
+        plant = plant_for(case)
+        config = case.controller_config()
+        controller = make_controller(case.controller, config, models or {})
+        provider = forecast_provider(case.forecast, plant.weather, seed=case.seed)
+        run = run_closed_loop(controller, plant, provider, seed=case.seed)
+        ts = run.plant.timeseries
+        out["kpis"] = kpis(ts, plant.dt, config.band, run.controller_log)
+        out["status"] = "done"
+        if timeseries:
+            out["timeseries"] = ts
+    except Exception as exc:  # a failing case is a result, not a crash
+        out["error"] = _error_text(exc)
+    out["wall_time_s"] = time.perf_counter() - start
+    return out
+
+
+def _failed(case: Case, message: str) -> dict:
+    return {"case_id": case.id, "status": "failed", "kpis": None, "error": message,
+            "worker": _worker_name(), "timeseries": None, "wall_time_s": 0.0}  # fmt: skip
+
+
+def _run_batch(cases: list[Case], ident: dict | None, timeseries: bool) -> list[dict]:
+    """One Dask task: run a few cases of one plant group."""
+    if ident is not None and ident["error"] is not None:
+        message = f"identification failed: {ident['error']}"
+        return [_failed(c, message) if c.models_needed else run_case(c, None,
+                timeseries=timeseries) for c in cases]  # fmt: skip
+    models = ident["models"] if ident is not None else None
+    return [run_case(c, models, timeseries=timeseries) for c in cases]
+
+
+# --- driver side -------------------------------------------------------------------------
+
+
+def _groups(cases) -> dict[str, list[Case]]:
+    """Cases by plant key, in first-seen order."""
+    groups: dict[str, list[Case]] = {}
+    for case in cases:
+        groups.setdefault(case.plant_key, []).append(case)
+    return groups
+
+
+def auto_batch_size(n_cases: int, n_workers: int) -> int:
+    """Cases per task: about :data:`TASKS_PER_WORKER` tasks per worker, at most
+    :data:`BATCH_MAX`, at least 1."""
+    return max(1, min(BATCH_MAX, math.ceil(n_cases / (TASKS_PER_WORKER * max(1, n_workers)))))
+
+
+def _chunks(items: list, size: int):
+    for i in range(0, len(items), size):
+        yield items[i : i + size]
+
+
+def _row(case: Case, outcome: dict, campaign: str, version: str) -> dict:
+    return {
+        "case_id": case.id,
+        "status": outcome["status"],
+        "campaign": campaign,
+        "weather": case.weather.label,
+        "house": case.house,
+        "unit_scale": case.unit_scale,
+        "controller": case.controller,
+        "forecast_rmse": case.forecast_rmse,
+        "seed": case.seed,
+        "plant_key": case.plant_key,
+        "settings": case.settings(),
+        "error": outcome["error"],
+        "wall_time_s": outcome.get("wall_time_s"),
+        "worker": outcome.get("worker"),
+        "hvaclab_version": version,
+        "kpis": outcome["kpis"],
+    }
+
+
+def _available_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def _import_dask():
+    try:
+        import distributed
+    except ImportError:
+        raise ConfigError(
+            "sweeps on Dask need dask[distributed]: pip install hvaclab[sweep] "
+            "(or run with --serial)"
+        ) from None
+    return distributed
+
+
+def run_sweep(
+    campaign: Campaign,
+    out=DEFAULT_OUT,
+    *,
+    scheduler: str | None = None,
+    serial: bool = False,
+    workers: int | None = None,
+    batch_size: int | None = None,
+    progress: Callable[[dict, dict], None] | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+) -> SweepSummary:
+    """
+    Run a campaign's unfinished cases and commit each result to the store in ``out``.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The cases (see :func:`~hvaclab.bench.campaign.load_campaign`).
+    out : path-like
+        Output folder: ``results.sqlite``, ``timeseries/``, ``summary.json``.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); its workers need the same
+        hvaclab installed and the campaign's weather files at the same paths.
+    serial : bool
+        Run in this process, without Dask (debugging; the results are identical).
+    workers : int, optional
+        Workers of the LocalCluster (default: one per available CPU); one thread each.
+    batch_size : int, optional
+        Cases per task (default: the campaign's, else :func:`auto_batch_size`).
+    progress : callable, optional
+        Called as ``progress(row, counts)`` after each case is committed.
+    on_start : callable, optional
+        Called as ``on_start(n_to_run, n_skipped)`` before the first case runs.
+
+    Returns
+    -------
+    SweepSummary
+
+    Raises
+    ------
+    ConfigError
+        Contradictory options, Dask missing, an unreachable scheduler, or another sweep
+        writing to ``out``.
+    """
+    from hvaclab import __version__, io
+    from hvaclab.bench.store import ResultStore
+
+    if serial and (scheduler is not None or workers is not None):
+        raise ConfigError(
+            "--serial runs without Dask: do not combine it with --scheduler/--workers"
+        )
+    if scheduler is not None and workers is not None:
+        raise ConfigError("--workers sizes a local cluster: do not combine it with --scheduler")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):  # fmt: skip
+        raise ConfigError(f"--workers {workers!r} must be a whole number >= 1")
+    if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
+        raise ConfigError(f"batch size {batch_size!r} must be a whole number >= 1")
+    if campaign.timeseries:
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise ConfigError(
+                "timeseries = true needs pyarrow: pip install hvaclab[sweep]"
+            ) from None
+    if not serial:
+        _import_dask()
+
+    start = time.perf_counter()
+    out = Path(out)
+    counts = {"done": 0, "failed": 0, "skipped": 0}
+    with ResultStore(out) as store:
+        finished = store.done_ids()
+        pending = [c for c in campaign.cases if c.id not in finished]
+        counts["skipped"] = len(campaign.cases) - len(pending)
+        by_id = {c.id: c for c in pending}
+
+        def commit(outcomes: list[dict]) -> None:
+            rows = []
+            for outcome in outcomes:
+                case = by_id[outcome["case_id"]]
+                if outcome["status"] == "done" and outcome.get("timeseries") is not None:
+                    store.write_timeseries(case.id, outcome["timeseries"])
+                rows.append(_row(case, outcome, campaign.name, __version__))
+            store.record(rows)
+            for row in rows:
+                counts[row["status"]] += 1
+                if progress is not None:
+                    progress(row, dict(counts))
+
+        if on_start is not None:
+            on_start(len(pending), counts["skipped"])
+        if serial:
+            mode = "serial"
+            _run_serial(pending, campaign.timeseries, commit)
+        elif pending:
+            mode = _run_dask(pending, campaign, commit, scheduler, workers, batch_size)
+        else:
+            mode = "nothing to run"
+        io.write_json(out / "summary.json", counts)
+    return SweepSummary(
+        done=counts["done"], failed=counts["failed"], skipped=counts["skipped"],
+        total=len(campaign.cases), wall_time_s=time.perf_counter() - start, mode=mode,
+        out=str(out),
+    )  # fmt: skip
+
+
+def _run_serial(pending: list[Case], timeseries: bool, commit) -> None:
+    for cases in _groups(pending).values():
+        ident = None
+        for case in cases:
+            if case.models_needed and ident is None:
+                needs = sorted(set().union(*(c.models_needed for c in cases)))
+                ident = _identify_task(case, tuple(needs))
+            commit(_run_batch([case], ident if case.models_needed else None, timeseries))
+
+
+def local_cluster(n_workers: int):
+    """
+    A LocalCluster for sweeps: ``n_workers`` processes of one thread each, no dashboard.
+
+    Notes
+    -----
+    Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (to hand memory back
+    to the system). Setting that variable also switches off glibc's adaptive mmap threshold,
+    so every array of a 48 h run (17 280 floats, 138 kB) is mmap-ed, page-faulted and unmapped
+    again: a closed-loop run measured 10 % slower than in a plain process. The workers here
+    start without it (BLAS stays single-threaded).
+    """
+    import logging
+
+    distributed = _import_dask()
+    import dask
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        return distributed.LocalCluster(
+            n_workers=n_workers, threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.ERROR,
+        )  # fmt: skip
+
+
+def _run_dask(pending, campaign, commit, scheduler, workers, batch_size) -> str:
+    distributed = _import_dask()
+    cluster = None
+    if scheduler is not None:
+        try:
+            client = distributed.Client(scheduler, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
+        mode = scheduler
+    else:
+        n = workers if workers is not None else _available_cpus()
+        cluster = local_cluster(n)
+        client = distributed.Client(cluster)
+        mode = f"local:{n}"
+    try:
+        from hvaclab import __version__
+
+        try:
+            client.wait_for_workers(1, timeout=WORKER_TIMEOUT)
+        except TimeoutError:
+            raise ConfigError(
+                f"the Dask scheduler {mode} has no workers (waited {WORKER_TIMEOUT:g} s)"
+            ) from None
+        try:
+            versions = client.run(_worker_version)  # every worker imports hvaclab now
+        except Exception as exc:
+            raise ConfigError(f"the Dask workers cannot import hvaclab: {exc}") from None
+        others = sorted({v for v in versions.values() if v != __version__})
+        if others:
+            raise ConfigError(
+                f"Dask workers run hvaclab {', '.join(others)}, this process {__version__}: "
+                "install the same version on every worker"
+            )
+        n_workers = max(1, len(client.scheduler_info()["workers"]))
+        size = batch_size or campaign.batch_size or auto_batch_size(len(pending), n_workers)
+        futures = {}
+        for cases in _groups(pending).values():
+            needs = sorted(set().union(*(c.models_needed for c in cases)))
+            ident = None
+            if needs:
+                ident = client.submit(_identify_task, cases[0], tuple(needs), pure=False,
+                                      priority=10)  # fmt: skip
+            # Cases without identified models do not wait for the identification.
+            for group in ([c for c in cases if not c.models_needed],
+                          [c for c in cases if c.models_needed]):  # fmt: skip
+                dep = ident if group and group[0].models_needed else None
+                for batch in _chunks(group, size):
+                    fut = client.submit(_run_batch, batch, dep, campaign.timeseries, pure=False)
+                    futures[fut.key] = (fut, batch)
+        queue = distributed.as_completed([f for f, _ in futures.values()])
+        for fut in queue:
+            _, batch = futures.pop(fut.key)
+            try:
+                outcomes = fut.result()
+            except Exception as exc:  # a lost worker, a task that could not be shipped
+                outcomes = [_failed(c, f"task failed: {_error_text(exc)}") for c in batch]
+            fut.release()
+            commit(outcomes)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return mode
+
+
+# --- report ------------------------------------------------------------------------------
+
+
+def savings_table(frame):
+    """
+    Energy saving of each controller against PI + hysteresis, per climate and forecast.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        Done rows of the store (:meth:`ResultStore.frame`).
+
+    Returns
+    -------
+    DataFrame
+        Index (weather, controller, forecast_rmse); columns ``n``, ``energy_elec`` [kWh] and
+        ``discomfort`` [K h] (means over houses, units and seeds), ``saving_pct`` [%]: the
+        mean over the same cases of ``100 (1 - E / E_base)``, where ``E_base`` is the
+        baseline's energy on the same weather, house and unit (mean over its runs; the
+        baseline reads no forecast, so its runs there are identical).
+    """
+    import pandas as pd
+
+    keys = ["weather", "house", "unit_scale"]
+    base = frame[frame["controller"] == BASELINE].groupby(keys)["energy_elec"].mean()
+    base = base.rename("energy_base").reset_index()
+    merged = frame.merge(base, on=keys, how="left")
+    merged["saving_pct"] = 100.0 * (1.0 - merged["energy_elec"] / merged["energy_base"])
+    grouped = merged.groupby(["weather", "controller", "forecast_rmse"], sort=True)
+    table = grouped.agg(
+        n=("energy_elec", "size"),
+        energy_elec=("energy_elec", "mean"),
+        discomfort=("discomfort", "mean"),
+        saving_pct=("saving_pct", "mean"),
+    )
+    return table if len(table) else pd.DataFrame(columns=["n", "energy_elec", "discomfort",
+                                                          "saving_pct"])  # fmt: skip
+
+
+def forecast_table(frame):
+    """
+    Energy and discomfort against the forecast error, and their change from a perfect
+    forecast, per controller and climate.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        Done rows of the store.
+
+    Returns
+    -------
+    DataFrame
+        Index (weather, controller, forecast_rmse); columns ``n``, ``energy_elec`` and
+        ``energy_elec_std`` [kWh] (mean and standard deviation over seeds, houses, units),
+        ``discomfort`` and ``discomfort_std`` [K h], ``d_energy_elec`` [kWh] and
+        ``d_discomfort`` [K h]: the mean over the same weather, house, unit and seed of the
+        difference from the case with ``forecast_rmse = 0`` (NaN without one).
+    """
+    keys = ["weather", "house", "unit_scale", "controller", "seed"]
+    perfect = frame[frame["forecast_rmse"] == 0.0][[*keys, "energy_elec", "discomfort"]]
+    perfect = perfect.rename(columns={"energy_elec": "e0", "discomfort": "c0"})
+    merged = frame.merge(perfect, on=keys, how="left")
+    merged["d_energy_elec"] = merged["energy_elec"] - merged["e0"]
+    merged["d_discomfort"] = merged["discomfort"] - merged["c0"]
+    grouped = merged.groupby(["weather", "controller", "forecast_rmse"], sort=True)
+    return grouped.agg(
+        n=("energy_elec", "size"),
+        energy_elec=("energy_elec", "mean"),
+        energy_elec_std=("energy_elec", "std"),
+        discomfort=("discomfort", "mean"),
+        discomfort_std=("discomfort", "std"),
+        d_energy_elec=("d_energy_elec", "mean"),
+        d_discomfort=("d_discomfort", "mean"),
+    )
+
+
+def plot_savings(table, ax=None):
+    """Bars of the saving against PI + hysteresis per controller and climate, at the
+    smallest forecast error of each; returns the Axes."""
+    import matplotlib
+    import numpy as np
+
+    matplotlib.use("Agg", force=False)  # figures go to files
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 4.5))
+    flat = table.reset_index()
+    flat = flat[flat["forecast_rmse"] == flat.groupby("weather")["forecast_rmse"].transform("min")]
+    pivot = flat.pivot_table(index="controller", columns="weather", values="saving_pct")
+    x = np.arange(len(pivot.index))
+    width = 0.8 / max(1, len(pivot.columns))
+    for i, weather in enumerate(pivot.columns):
+        ax.bar(x + i * width - 0.4 + width / 2, pivot[weather], width, label=weather)
+    ax.set_xticks(x, pivot.index, rotation=30, ha="right")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylabel(f"energy saving vs {BASELINE} [%]")
+    ax.set_title("smallest forecast RMSE of each climate; mean over seeds", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.figure.tight_layout()
+    return ax
+
+
+def plot_forecast(table, axes=None):
+    """Energy and discomfort against the forecast RMSE per controller (mean over climates);
+    returns the two Axes."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(10, 4))
+    flat = (
+        table.reset_index()
+        .groupby(["controller", "forecast_rmse"])[["energy_elec", "discomfort"]]
+        .mean()
+    )
+    for controller, part in flat.groupby(level="controller"):
+        rmse = part.index.get_level_values("forecast_rmse")
+        axes[0].plot(rmse, part["energy_elec"], marker="o", label=controller)
+        axes[1].plot(rmse, part["discomfort"], marker="o", label=controller)
+    axes[0].set_xlabel("forecast RMSE [K]")
+    axes[0].set_ylabel("electrical energy [kWh]")
+    axes[1].set_xlabel("forecast RMSE [K]")
+    axes[1].set_ylabel("discomfort [K h]")
+    axes[1].legend(fontsize=8)
+    axes[0].figure.tight_layout()
+    return axes
+
+
+def report(out=DEFAULT_OUT, console=None) -> dict:
+    """
+    Aggregate the store in ``out`` into ``report/savings.csv``, ``report/forecast.csv``,
+    ``report/savings.png`` and ``report/forecast.png``, and print the savings table.
+
+    Returns
+    -------
+    dict
+        Rows per status and the written paths.
+
+    Raises
+    ------
+    ConfigError
+        If ``out`` holds no store.
+    """
+    from hvaclab import io
+    from hvaclab.bench.store import ResultStore
+
+    out = Path(out)
+    with ResultStore(out, writer=False) as store:
+        frame = store.frame("done")
+        counts = store.count()
+    folder = out / "report"
+    folder.mkdir(parents=True, exist_ok=True)
+    written = {}
+    savings = savings_table(frame)
+    forecast = forecast_table(frame) if len(frame) else savings.iloc[0:0]
+    written["savings.csv"] = str(io.write_frame_csv(folder / "savings.csv", savings))
+    written["forecast.csv"] = str(io.write_frame_csv(folder / "forecast.csv", forecast))
+    if len(frame):
+        from hvaclab.report.figures import save_figure  # selects the Agg backend
+
+        if savings["saving_pct"].notna().any():
+            save_figure(plot_savings(savings), folder / "savings.png")
+            written["savings.png"] = str(folder / "savings.png")
+        save_figure(plot_forecast(forecast), folder / "forecast.png")
+        written["forecast.png"] = str(folder / "forecast.png")
+    if console is not None:
+        _print_report(console, savings, counts)
+    return {"rows": counts, "written": written}
+
+
+def _print_report(console, savings, counts) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    flat = savings.reset_index()
+    if len(flat):
+        table = Table(
+            title=Text(
+                f"energy saving vs {BASELINE} [%] / discomfort [K h] (means over seeds, houses, "
+                "units)"
+            )
+        )
+        saving = flat.pivot_table(
+            index=["controller", "forecast_rmse"], columns="weather", values="saving_pct"
+        )
+        discomfort = flat.pivot_table(
+            index=["controller", "forecast_rmse"], columns="weather", values="discomfort"
+        )
+        table.add_column(Text("controller"))
+        table.add_column(Text("RMSE [K]"), justify="right")
+        for weather in saving.columns:
+            table.add_column(Text(str(weather)), justify="right")
+        for (cid, rmse), row in saving.iterrows():
+            cells = [
+                ("" if math.isnan(v) else f"{v:+.1f} %")
+                + f" / {discomfort.loc[(cid, rmse), w]:.2f}"
+                for w, v in row.items()
+            ]
+            table.add_row(Text(cid), Text(f"{rmse:g}"), *(Text(c) for c in cells))
+        console.print(table)
+    console.print(Text(f"store: {counts.get('done', 0)} done, {counts.get('failed', 0)} failed"))
+
+
+# --- the command -------------------------------------------------------------------------
+
+
+def sweep_command(
+    config=None,
+    out=None,
+    scheduler: str | None = None,
+    serial: bool = False,
+    workers: int | None = None,
+    example: bool = False,
+    limit: int | None = None,
+    report: bool = False,
+    console=None,
+) -> dict:
+    """
+    ``hvaclab sweep``: run a campaign (a TOML file or the built-in example) with a live
+    progress bar, write ``summary.json``, print a summary; optionally aggregate the store.
+
+    Parameters
+    ----------
+    config : path-like, optional
+        Campaign TOML file (see :mod:`hvaclab.bench.campaign`).
+    out : path-like, optional
+        Output folder (default ``results/sweep``).
+    scheduler : str, optional
+        Address of a running Dask scheduler.
+    serial : bool
+        Run without Dask.
+    workers : int, optional
+        LocalCluster size (default: one per CPU).
+    example : bool
+        Run the built-in campaign (:func:`~hvaclab.bench.campaign.example_campaign`).
+    limit : int, optional
+        Run only the first ``limit`` cases of the campaign.
+    report : bool
+        Aggregate the store into tables and figures (after the run, or alone when neither
+        ``config`` nor ``example`` is given).
+    console : rich.console.Console, optional
+        Where to print (default: a new Console).
+
+    Returns
+    -------
+    dict
+        ``done``, ``failed``, ``skipped``, ``total``, ``wall_time_s``, ``mode``, ``out``
+        (absent without a run), and ``report`` (with ``report=True``).
+
+    Raises
+    ------
+    ConfigError, InputFileError
+        Bad input, before anything is written.
+    """
+    from rich.console import Console
+    from rich.text import Text
+
+    console = console or Console()
+    out = Path(out) if out is not None else DEFAULT_OUT
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} exists and is not a folder")
+    if config is not None and example:
+        raise ConfigError("give either a campaign file or --example, not both")
+    if config is None and not example:
+        if not report:
+            raise ConfigError("give a campaign file, --example, or --report to aggregate --out")
+        if limit is not None:
+            raise ConfigError("--limit applies to a run: give a campaign file or --example")
+        result = {"report": _report(out, console)}
+        return result
+    campaign = example_campaign() if example else load_campaign(config)
+    campaign = campaign.limited(limit)
+    summary = _run_with_progress(campaign, out, scheduler, serial, workers, console)
+    result = summary.as_dict()
+    rate = summary.done / summary.wall_time_s if summary.wall_time_s > 0 else 0.0
+    console.print(
+        Text(
+            f"sweep {campaign.name!r} ({summary.mode}): {summary.done} done, "
+            f"{summary.failed} failed, {summary.skipped} skipped of {summary.total} in "
+            f"{summary.wall_time_s:.1f} s ({rate:.2f} cases/s); wrote {out}/results.sqlite, "
+            "summary.json"
+        )
+    )
+    if summary.failed:
+        console.print(Text(f"failed cases keep their message in {out}/results.sqlite "
+                           "(column error); a rerun retries them"))  # fmt: skip
+    if report:
+        result["report"] = _report(out, console)
+    return result
+
+
+def _report(out, console) -> dict:
+    from rich.text import Text
+
+    result = report(out, console)
+    console.print(Text(f"wrote {', '.join(sorted(result['written']))} in {out}/report"))
+    return result
+
+
+def _run_with_progress(campaign, out, scheduler, serial, workers, console) -> SweepSummary:
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("failed {task.fields[failed]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console, transient=False) as bar:
+        task = bar.add_task("starting", total=None, failed=0)
+
+        def on_start(n_run, n_skipped):
+            bar.update(task, total=n_run, description=f"sweep ({n_skipped} already done)")
+
+        def tick(row, counts):
+            bar.update(task, advance=1, failed=counts["failed"])
+
+        return run_sweep(campaign, out, scheduler=scheduler, serial=serial, workers=workers,
+                         progress=tick, on_start=on_start)  # fmt: skip
+
+
+#: KPIs compared by the reproducibility check (all but the timing ones).
+REPRODUCIBLE_KPIS = tuple(k for k in KPI_UNITS if k not in TIMING_KPIS)
