@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hvaclab.errors import CommandError, InputFileError
+from hvaclab.errors import CommandError, ConfigError, InputFileError
 
 
 def write_atomic(path: str | os.PathLike, text: str) -> Path:
@@ -161,3 +161,34 @@ def hold_profile(times: np.ndarray, commands: np.ndarray, n_steps: int, dt: floa
     starts = np.arange(n_steps) * dt
     index = np.searchsorted(times, starts + 1e-9, side="right") - 1
     return commands[index]
+
+
+def read_toml(path: str | os.PathLike, what: str = "config file") -> dict:
+    """
+    Read a TOML file, mapping every failure to one clear hvaclab error.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    what : str
+        How the messages name it ("config file", "campaign file").
+
+    Raises
+    ------
+    InputFileError
+        The file is missing or unreadable.
+    ConfigError
+        It is not valid TOML (the message carries the line and column).
+    """
+    import tomllib
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(f"{what} not found: {path}")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise InputFileError(f"{what} {path} cannot be read: {exc}") from None

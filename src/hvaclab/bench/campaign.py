@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-from hvaclab.errors import ConfigError, InputFileError
+from hvaclab.errors import ConfigError
 
 #: Version of the canonical settings; part of every id (bump it only to invalidate all ids).
 SETTINGS_SCHEMA = 1
@@ -665,15 +665,10 @@ def load_campaign(path) -> Campaign:
     ConfigError
         Invalid TOML, an unknown section or key, or a bad value.
     """
+    from hvaclab.io import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise InputFileError(f"campaign file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    except OSError as exc:
-        raise InputFileError(f"campaign file {path} cannot be read: {exc}") from None
+    data = read_toml(path, "campaign file")
     return parse_campaign(data, str(path), path.resolve().parent)
 
 

@@ -25,12 +25,11 @@ Example::
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from hvaclab.control.base import ComfortBand
-from hvaclab.errors import ConfigError, InputFileError
+from hvaclab.errors import ConfigError
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HouseParams
 
@@ -79,13 +78,10 @@ def load_config(path) -> BenchmarkConfig:
     ConfigError
         Invalid TOML, an unknown section or key, or a bad value.
     """
+    from hvaclab.io import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise InputFileError(f"config file not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    data = read_toml(path, "config file")
     unknown = sorted(set(data) - set(SECTIONS))
     if unknown:
         raise ConfigError(f"{path}: unknown section(s) {unknown}; expected some of {SECTIONS}")
