@@ -553,61 +553,6 @@ def forecast_table(frame):
     )
 
 
-def plot_savings(table, ax=None):
-    """Bars of the saving against PI + hysteresis per controller and climate, at the
-    smallest forecast error of each; returns the Axes."""
-    import matplotlib
-    import numpy as np
-
-    matplotlib.use("Agg", force=False)  # figures go to files
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(9, 4.5))
-    flat = table.reset_index()
-    flat = flat[flat["forecast_rmse"] == flat.groupby("weather")["forecast_rmse"].transform("min")]
-    pivot = flat.pivot_table(index="controller", columns="weather", values="saving_pct")
-    x = np.arange(len(pivot.index))
-    width = 0.8 / max(1, len(pivot.columns))
-    for i, weather in enumerate(pivot.columns):
-        ax.bar(x + i * width - 0.4 + width / 2, pivot[weather], width, label=weather)
-    ax.set_xticks(x, pivot.index, rotation=30, ha="right")
-    ax.axhline(0.0, color="k", lw=0.8)
-    ax.set_ylabel(f"energy saving vs {BASELINE} [%]")
-    ax.set_title("smallest forecast RMSE of each climate; mean over seeds", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.figure.tight_layout()
-    return ax
-
-
-def plot_forecast(table, axes=None):
-    """Energy and discomfort against the forecast RMSE per controller (mean over climates);
-    returns the two Axes."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(10, 4))
-    flat = (
-        table.reset_index()
-        .groupby(["controller", "forecast_rmse"])[["energy_elec", "discomfort"]]
-        .mean()
-    )
-    for controller, part in flat.groupby(level="controller"):
-        rmse = part.index.get_level_values("forecast_rmse")
-        axes[0].plot(rmse, part["energy_elec"], marker="o", label=controller)
-        axes[1].plot(rmse, part["discomfort"], marker="o", label=controller)
-    axes[0].set_xlabel("forecast RMSE [K]")
-    axes[0].set_ylabel("electrical energy [kWh]")
-    axes[1].set_xlabel("forecast RMSE [K]")
-    axes[1].set_ylabel("discomfort [K h]")
-    axes[1].legend(fontsize=8)
-    axes[0].figure.tight_layout()
-    return axes
-
-
 def report(out=DEFAULT_OUT, console=None) -> dict:
     """
     Aggregate the store in ``out`` into ``report/savings.csv``, ``report/forecast.csv``,
@@ -638,10 +583,10 @@ def report(out=DEFAULT_OUT, console=None) -> dict:
     written["savings.csv"] = str(io.write_frame_csv(folder / "savings.csv", savings))
     written["forecast.csv"] = str(io.write_frame_csv(folder / "forecast.csv", forecast))
     if len(frame):
-        from hvaclab.report.figures import save_figure  # selects the Agg backend
+        from hvaclab.report.figures import plot_forecast, plot_savings, save_figure
 
         if savings["saving_pct"].notna().any():
-            save_figure(plot_savings(savings), folder / "savings.png")
+            save_figure(plot_savings(savings, BASELINE), folder / "savings.png")
             written["savings.png"] = str(folder / "savings.png")
         save_figure(plot_forecast(forecast), folder / "forecast.png")
         written["forecast.png"] = str(folder / "forecast.png")

@@ -311,3 +311,45 @@ def plot_comparison(runs: dict, kpi_table: dict, setpoint: float, ax=None):
     for a in axes:
         a.grid(alpha=0.3, axis="y")
     return axes
+
+
+def plot_savings(table, baseline: str = "pi-hysteresis", ax=None):
+    """Bars of the saving against the baseline per controller and climate, at the smallest
+    forecast error of each (from :func:`hvaclab.bench.sweep.savings_table`); returns the Axes."""
+    if ax is None:
+        ax = _new_axes(1, 1, (9, 4.5))[0]
+    flat = table.reset_index()
+    flat = flat[flat["forecast_rmse"] == flat.groupby("weather")["forecast_rmse"].transform("min")]
+    pivot = flat.pivot_table(index="controller", columns="weather", values="saving_pct")
+    x = np.arange(len(pivot.index))
+    width = 0.8 / max(1, len(pivot.columns))
+    for i, weather in enumerate(pivot.columns):
+        ax.bar(x + i * width - 0.4 + width / 2, pivot[weather], width, label=weather)
+    ax.set_xticks(x, pivot.index, rotation=30, ha="right")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylabel(f"energy saving vs {baseline} [%]")
+    ax.set_title("smallest forecast RMSE of each climate; mean over seeds", fontsize=9)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_forecast(table, axes=None):
+    """Energy and discomfort against the forecast RMSE per controller, mean over climates
+    (from :func:`hvaclab.bench.sweep.forecast_table`); returns the two Axes."""
+    if axes is None:
+        axes = _new_axes(1, 2, (10, 4))
+    flat = (
+        table.reset_index()
+        .groupby(["controller", "forecast_rmse"])[["energy_elec", "discomfort"]]
+        .mean()
+    )
+    for controller, part in flat.groupby(level="controller"):
+        rmse = part.index.get_level_values("forecast_rmse")
+        axes[0].plot(rmse, part["energy_elec"], marker="o", label=controller)
+        axes[1].plot(rmse, part["discomfort"], marker="o", label=controller)
+    axes[0].set_xlabel("forecast RMSE [K]")
+    axes[0].set_ylabel("electrical energy [kWh]")
+    axes[1].set_xlabel("forecast RMSE [K]")
+    axes[1].set_ylabel("discomfort [K h]")
+    axes[1].legend(fontsize=8)
+    return axes
