@@ -52,10 +52,14 @@ def test_kpis_on_a_hand_computed_series():
     assert set(k) == set(KPI_UNITS)
 
 
-def test_peak_demand_is_the_highest_15_minute_average():
-    power = np.array([0.0] * 10 + [3000.0] * 90 + [1000.0] * 100)  # 10 s steps
+def test_peak_demand_is_the_highest_15_minute_bin_average():
+    # 10 s steps, bins of 90 steps from the start (BOPTEST).
+    power = np.array([3000.0] * 90 + [1000.0] * 90 + [0.0] * 20)
     assert peak_demand(power, 10.0) == pytest.approx(3.0)
-    power = np.array([4000.0] * 45 + [0.0] * 100)  # 7.5 min at 4 kW
+    # A peak straddling two bins is split between them (not a sliding window).
+    power = np.array([0.0] * 45 + [4000.0] * 90 + [0.0] * 45)
+    assert peak_demand(power, 10.0) == pytest.approx(2.0)
+    power = np.array([4000.0] * 45 + [0.0] * 100)  # 7.5 min at 4 kW in the first bin
     assert peak_demand(power, 10.0) == pytest.approx(2.0)
     assert compressor_starts([0, 1, 1, 0, 1, 0]) == 2
 

@@ -143,9 +143,7 @@ def simulate(
     io.write_json(out_dir / "summary.json", summary)
     from hvaclab.report.figures import plot_plant_run, save_figure
 
-    tmp = out_dir / ".simulate.tmp.png"
-    save_figure(plot_plant_run(result), tmp)
-    tmp.replace(out_dir / "simulate.png")
+    save_figure(plot_plant_run(result), out_dir / "simulate.png")
     _print_summary(summary, out_dir)
 
 
@@ -361,9 +359,7 @@ def validate(
         flat.append(record)
     io.write_frame_csv(out_dir / "validation.csv", pd.DataFrame(flat).set_index("temp_out"))
     io.write_json(out_dir / "validation.json", {"points": rows})
-    tmp = out_dir / ".validation.tmp.png"
-    save_figure(plot_validation(sweep), tmp)
-    tmp.replace(out_dir / "validation.png")
+    save_figure(plot_validation(sweep), out_dir / "validation.png")
     wall = time.perf_counter() - t0
 
     from rich.table import Table
@@ -439,9 +435,7 @@ def identify(
         ("criteria", plot_order_criteria(result.table)),
         ("predictions", plot_predictions(result.data, result.predictions(), result.fit_test_pct)),
     ):
-        tmp = out_dir / f".{name}.tmp.png"
-        save_figure(axes, tmp)
-        tmp.replace(out_dir / f"{name}.png")
+        save_figure(axes, out_dir / f"{name}.png")
 
     best = summary_table(result.table).head(6)
     table = Table(title=Text(f"hvaclab identify: {signal} excitation, Ts = {sample_time:g} s"))

@@ -68,14 +68,35 @@ def discomfort(temp_in, band: ComfortBand, dt: float) -> tuple[float, float]:
     return hot, cold
 
 
-def peak_demand(power_elec, dt: float, window: float = PEAK_WINDOW) -> float:
-    """Highest average of the electrical power over ``window`` seconds [kW], from W samples."""
+def peak_demand(power_elec, dt: float, window: float = PEAK_WINDOW, times=None) -> float:
+    """
+    Highest mean electrical demand over consecutive ``window``-second bins from the start
+    (BOPTEST's ``pele_tot`` before its division by the floor area).
+
+    Parameters
+    ----------
+    power_elec : array
+        Electrical power, one value per step. [W]
+    dt : float
+        Step. [s]
+    window : float, default 900
+        Bin length. [s]
+    times : array, optional
+        Step start times [s] (default ``k * dt``); bins are counted from the first.
+
+    Returns
+    -------
+    float
+        [kW]
+    """
     p = np.asarray(power_elec, dtype=float)
-    n = max(1, round(window / dt))
-    if p.size < n:
-        return float(p.mean() / 1e3)
-    sums = np.convolve(p, np.ones(n) / n, mode="valid")
-    return float(sums.max() / 1e3)
+    if p.size == 0:
+        return 0.0
+    t = np.arange(p.size) * dt if times is None else np.asarray(times, dtype=float)
+    bins = np.floor((t - t[0]) / window + 1e-9).astype(int)
+    sums = np.bincount(bins, weights=p)
+    counts = np.bincount(bins)
+    return float(np.max(sums[counts > 0] / counts[counts > 0]) / 1e3)
 
 
 def compressor_starts(running) -> int:

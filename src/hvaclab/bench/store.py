@@ -92,11 +92,15 @@ class ResultStore:
         elif not self.path.is_file():
             raise ConfigError(f"no sweep results in {self.folder} (no {STORE_NAME})")
         self.db = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
-        if writer:
-            self.db.execute("PRAGMA journal_mode = WAL")
-            self.db.execute("PRAGMA synchronous = FULL")
-            self._create()
-        self._check_schema()
+        try:
+            if writer:
+                self.db.execute("PRAGMA journal_mode = WAL")
+                self.db.execute("PRAGMA synchronous = FULL")
+                self._create()
+            self._check_schema()
+        except sqlite3.DatabaseError as exc:
+            self.close()
+            raise ConfigError(f"{self.path} is not a sweep results store ({exc})") from None
 
     # -- set-up ---------------------------------------------------------------------------
 
@@ -222,6 +226,8 @@ class ResultStore:
         tmp = folder / f".{case_id}.{os.getpid()}.tmp"
         try:
             frame.to_parquet(tmp, engine="pyarrow")
+            with open(tmp, "rb") as handle:  # on disk before the row that promises it
+                os.fsync(handle.fileno())
             os.replace(tmp, path)
         except BaseException:
             tmp.unlink(missing_ok=True)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import os
 import socket
+import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable
@@ -77,7 +78,15 @@ class SweepSummary:
 
 # --- worker side -------------------------------------------------------------------------
 
-_PLANTS: OrderedDict = OrderedDict()
+# A Plant is mutable: each thread of a worker keeps its own (a scheduler's workers may run
+# several threads, and two cases stepping one Plant would corrupt each other).
+_LOCAL = threading.local()
+
+
+def _plants() -> OrderedDict:
+    if not hasattr(_LOCAL, "plants"):
+        _LOCAL.plants = OrderedDict()
+    return _LOCAL.plants
 
 
 def _worker_name() -> str:
@@ -101,15 +110,16 @@ def plant_for(case: Case):
     """The case's plant, from this process's cache (built on first use)."""
     from hvaclab.plant.plant import Plant
 
+    plants = _plants()
     key = case.plant_key
-    plant = _PLANTS.get(key)
+    plant = plants.get(key)
     if plant is not None:
-        _PLANTS.move_to_end(key)
+        plants.move_to_end(key)
         return plant
     plant = Plant(case.house_params(), case.heat_pump_params(), case.weather.load(), dt=case.dt)
-    _PLANTS[key] = plant
-    while len(_PLANTS) > PLANT_CACHE_SIZE:
-        _PLANTS.popitem(last=False)
+    plants[key] = plant
+    while len(plants) > PLANT_CACHE_SIZE:
+        plants.popitem(last=False)
     return plant
 
 

@@ -110,10 +110,31 @@ def make(controller_id: str, **settings) -> Controller:
         raise ConfigError(
             f"unknown controller {controller_id!r}; expected one of {', '.join(ids)}"
         )
+    factory = _REGISTRY[controller_id]
+    _check_settings(controller_id, factory, settings)
     try:
-        return _REGISTRY[controller_id](**settings)
-    except TypeError as exc:  # an unknown keyword for this controller
-        raise ConfigError(f"controller {controller_id!r}: bad settings ({exc})") from None
+        return factory(**settings)
+    except TypeError as exc:
+        # A factory that forwards **settings to a class: its unknown keyword, not a bug.
+        if "unexpected keyword argument" not in str(exc):
+            raise
+        raise ConfigError(f"controller {controller_id!r}: {exc}") from None
+
+
+def _check_settings(controller_id: str, factory, settings: dict) -> None:
+    """Unknown keywords are a ConfigError naming them (other errors are left alone)."""
+    import inspect
+
+    params = inspect.signature(factory).parameters.values()
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return  # the factory forwards its settings and checks them itself
+    names = {p.name for p in params if p.kind is not inspect.Parameter.VAR_POSITIONAL}
+    unknown = sorted(set(settings) - names)
+    if unknown:
+        raise ConfigError(
+            f"controller {controller_id!r}: unknown setting(s) {unknown}; "
+            f"expected some of {sorted(names)}"
+        )
 
 
 def is_feasible_command(u: float, command_min: float = COMMAND_MIN) -> bool:

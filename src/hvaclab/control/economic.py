@@ -410,7 +410,7 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0):
         Simulation FIT of the temperature model on the test part. [%]
     """
     from hvaclab.ident.excitation import identification_data
-    from hvaclab.ident.search import order_search, select_structure
+    from hvaclab.ident.search import order_search, select_structure, structure_rows
     from hvaclab.ident.statespace import stack_models
 
     data = identification_data(
@@ -427,9 +427,7 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0):
         {"temp_in": fitted}, sample_time, manipulated=(0, 1), disturbances=(2,),
         input_names=ECONOMIC_INPUTS, units={"on": "-"},
     )  # fmt: skip
-    row = table[(table["na"] == structure.na) & (table["nb"] == structure.nb)
-                & (table["nk"] == structure.nk)]  # fmt: skip
-    fit = float(row["fit_sim_test"].iloc[0])
+    fit = float(structure_rows(table, structure)["fit_sim_test"].iloc[0])
     power = PowerModel.fit(u, data["temp_out"].to_numpy(), data["power_elec"].to_numpy())
     return model, power, fit
 

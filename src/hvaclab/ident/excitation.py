@@ -69,7 +69,9 @@ def excitation(
         raise ConfigError(f"off_probability {off_probability} is outside [0, 1)")
     if signal == "step":
         u = np.full(n_samples, COMMAND_MIN)
-        u[round(step_at / sample_time) :] = 1.0
+        # At step_at, or a quarter into a period shorter than 4 step_at (so both levels occur).
+        k = min(round(step_at / sample_time), n_samples // 4)
+        u[max(k, 1) :] = 1.0
         return u
     rng = np.random.default_rng(seed)
     hold_min = max(1, round(min_hold / sample_time))

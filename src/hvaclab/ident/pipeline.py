@@ -13,7 +13,7 @@ import pandas as pd
 
 from hvaclab.ident.arx import ArxModel
 from hvaclab.ident.excitation import INPUTS, OUTPUTS, identification_data
-from hvaclab.ident.search import ArxStructure, order_search, select_structure
+from hvaclab.ident.search import ArxStructure, order_search, select_structure, structure_rows
 from hvaclab.ident.statespace import StateSpaceModel, stack_models
 
 
@@ -128,13 +128,7 @@ def identify(
     }
     sample = float(np.median(np.diff(data.index.to_numpy())))
     system = stack_models(models, sample_time=sample, input_names=INPUTS)
-    chosen = table[
-        (table["na"] == structure.na)
-        & (table["nb"] == structure.nb)
-        & (table["nk"] == structure.nk)
-    ]
-    for i, name in enumerate(INPUTS):
-        chosen = chosen[chosen[f"nk_{name}"] == structure.nk_per_input[i]]
+    chosen = structure_rows(table, structure)
     fit = {name: float(chosen.loc[chosen["output"] == name, "fit_sim_test"].iloc[0])
            for name in OUTPUTS}  # fmt: skip
     return IdentificationResult(

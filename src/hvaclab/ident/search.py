@@ -375,6 +375,19 @@ def select_structure(
     }
 
 
+def structure_rows(table: pd.DataFrame, structure: ArxStructure) -> pd.DataFrame:
+    """The rows of :func:`order_search`'s table that belong to one structure (every output)."""
+    _check_table(table)
+    rows = table[
+        (table["na"] == structure.na)
+        & (table["nb"] == structure.nb)
+        & (table["nk"] == structure.nk)
+    ]
+    for name, delay in zip(_input_names(table), structure.nk_per_input, strict=True):
+        rows = rows[rows[f"nk_{name}"] == delay]
+    return rows
+
+
 def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     """
     Per structure, the means over outputs of FPE, nAIC and the simulation test FIT.

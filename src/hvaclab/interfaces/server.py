@@ -605,7 +605,7 @@ class ResidentialCoolingCase:
         the second advance); ``idis_tot`` is 0 (no CO2 model); ``pgas_tot``, ``pdih_tot``
         are None (no gas, no district heating), as BOPTEST reports them.
         """
-        from hvaclab.bench.kpis import discomfort
+        from hvaclab.bench.kpis import discomfort, peak_demand
 
         ts = self._timeseries()
         out = dict.fromkeys(KPI_UNITS, 0.0)
@@ -619,10 +619,7 @@ class ResidentialCoolingCase:
         hot, cold = discomfort(part["temp_in"].to_numpy(), self.band, dt)
         power = part["power_elec"].to_numpy()
         energy = float(power.sum() * dt / JOULES_PER_KWH)
-        bins = np.floor(part.index.to_numpy() / PEAK_WINDOW + 1e-9).astype(int)
-        sums = np.bincount(bins - bins[0], weights=power)
-        counts = np.bincount(bins - bins[0])
-        peak = float(np.max(sums[counts > 0] / counts[counts > 0]))
+        peak = 1e3 * peak_demand(power, dt, PEAK_WINDOW, part.index.to_numpy())
         out.update(
             tdis_tot=hot + cold,
             ener_tot=energy / self.area,

@@ -27,6 +27,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import threading
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -221,7 +222,7 @@ def _load_or_tabulate(fluid: str, superheat: float, subcooling: float) -> dict[s
     tables = _tabulate(fluid, superheat, subcooling)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+        tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp.npz")
         np.savez(tmp, **tables)
         os.replace(tmp, path)  # atomic: a concurrent reader never sees half a file
     except OSError:

@@ -78,12 +78,26 @@ def plot_plant_run(result, ax=None, band=None, title=None):
 
 
 def save_figure(axes, path) -> None:
-    """Save the figure that holds ``axes`` to ``path`` (PNG, 110 dpi) and close it."""
+    """
+    Save the figure that holds ``axes`` to ``path`` (PNG, 110 dpi) and close it. The file is
+    written beside its destination and renamed into place, so a reader never sees half an image.
+    """
+    import os
+    import tempfile
+    from pathlib import Path
+
     import matplotlib.pyplot as plt
 
+    path = Path(path)
     fig = np.atleast_1d(axes)[0].figure
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+        plt.close(fig)
 
 
 def plot_validation(sweep: dict, ax=None):
