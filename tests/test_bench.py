@@ -174,3 +174,13 @@ def test_report_loads_in_headless_chromium_without_console_errors(default_run, t
     assert "Recommendation" in done.stdout
     console = [line for line in done.stderr.splitlines() if "CONSOLE" in line]
     assert not [line for line in console if "Uncaught" in line or "ERROR" in line]
+
+
+def test_a_short_period_benchmarks_too(tmp_path):
+    # 6 h: the study's step excitation moves to a quarter of the period, so the
+    # identification still sees both command levels.
+    out = tmp_path / "short"
+    args = ["benchmark", "--hours", "6", "--controllers", "on-off,pi-hysteresis,mpc"]
+    assert main([*args, "--out", str(out)]) == 0
+    data = json.loads((out / "kpis.json").read_text())
+    assert list(data["controllers"]) == ["on-off", "pi-hysteresis", "mpc"]
