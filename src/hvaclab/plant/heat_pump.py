@@ -182,6 +182,12 @@ def command_to_speed(command, params: HeatPumpParams):
     unit stays off, above it runs at minimum speed. A controller that wants less than minimum
     capacity must cycle.
     """
+    if isinstance(command, float):  # the time loop's case: skip numpy's per-call overhead
+        if command < _OFF_FRACTION_OF_MIN * params.command_min:
+            return 0.0
+        return params.speed_min + _speed_per_command(params) * max(
+            command - params.command_min, 0.0
+        )
     u = np.asarray(command, dtype=float)
     running = u >= _OFF_FRACTION_OF_MIN * params.command_min
     speed = np.where(
@@ -211,6 +217,10 @@ def speed_to_command(speed, params: HeatPumpParams):
     float or array
         Command in {0} U [command_min, 1]. [-]
     """
+    if isinstance(speed, float):  # a scalar, as observations ask: skip numpy
+        if speed <= 0.0:
+            return 0.0
+        return params.command_min + (speed - params.speed_min) / _speed_per_command(params)
     n = np.asarray(speed, dtype=float)
     u = params.command_min + (n - params.speed_min) / _speed_per_command(params)
     result = np.where(n > 0.0, u, 0.0)

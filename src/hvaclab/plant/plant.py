@@ -403,7 +403,10 @@ class Plant:
         log_u, log_n, log_ta, log_tm, log_w, log_qs, log_ql, log_mc, log_qc, log_pc, log_fan = (
             log[name] for name in _LOG_NAMES
         )
-        targets = np.atleast_1d(command_to_speed(np.asarray(commands), hp)).tolist()
+        if len(commands) <= 64:  # an advance: a few held commands, scalar conversions
+            targets = [command_to_speed(float(u), hp) for u in commands]
+        else:
+            targets = np.atleast_1d(command_to_speed(np.asarray(commands), hp)).tolist()
         ta, tm, w = self._x
         speed = self._speed
         qs, ql, mc, qc = self._lags

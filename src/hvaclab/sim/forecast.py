@@ -54,11 +54,27 @@ class ForecastProvider:
 
     def __init__(self, weather):
         self.weather = weather
+        self._grids: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def reset(self, *, seed: int | None = None) -> None:
         """Start again (a noisy provider reseeds its errors)."""
 
+    def _grid(self, step: float, horizon: int):
+        """The truth on the grid k * step over the period plus a horizon, sampled once."""
+        grid = self._grids.get(step)
+        needed = int(np.ceil(self.weather.duration / step)) + horizon + 1
+        if grid is None or grid[0].size < needed:
+            times = np.clip(step * np.arange(needed), 0.0, self.weather.duration)
+            sample = self.weather.sample(times)
+            grid = self._grids[step] = (sample["temp_out"], sample["ghi"])
+        return grid
+
     def _truth(self, time: float, step: float, horizon: int):
+        k = time / step
+        if abs(k - round(k)) < 1e-9 and k >= 0:  # on the controller's grid: slice the cache
+            temp, ghi = self._grid(step, horizon)
+            k = round(k)
+            return temp[k : k + horizon + 1].copy(), ghi[k : k + horizon + 1].copy()
         times = time + step * np.arange(horizon + 1)
         sample = self.weather.sample(np.clip(times, 0.0, self.weather.duration))
         return sample["temp_out"], sample["ghi"]
