@@ -93,7 +93,7 @@ def main() -> None:
         plant_for(camp.cases[0])  # as the workers: plant built inside the timing once
         from hvaclab.bench import sweep
 
-        sweep._PLANTS.clear()
+        sweep.clear_plant_cache()
         return timed(camp, serial=True)[0]
 
     def warm(workers):

@@ -89,6 +89,11 @@ def _plants() -> OrderedDict:
     return _LOCAL.plants
 
 
+def clear_plant_cache() -> None:
+    """Forget this thread's cached plants (benchmarks time a cold start with it)."""
+    _plants().clear()
+
+
 def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
