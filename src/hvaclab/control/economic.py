@@ -64,7 +64,7 @@ class EconomicSettings:
     """Linear price of discomfort. [kWh per K h]"""
     discomfort_price_quadratic: float = 20.0
     """Quadratic price of discomfort. [kWh per (K^2 h)]"""
-    weight_rate: float = 0.2
+    weight_rate: float = 3.0
     """Penalty on command changes between blocks. [kWh per unit command squared]"""
     command_min: float = COMMAND_MIN
     """Smallest running command. [-]"""
