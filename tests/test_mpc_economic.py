@@ -149,7 +149,7 @@ def test_closed_loop_keeps_comfort_and_beats_pi_on_energy(models):
     [
         ({"blocks": ()}, "blocks"),
         ({"blocks": (1, 0)}, "blocks"),
-        ({"binary_blocks": 9}, "binary_blocks"),
+        ({"binary_blocks": 14}, "binary_blocks"),
         ({"discomfort_price": 0.0, "discomfort_price_quadratic": 0.0}, "discomfort price"),
         ({"margin": 2.0}, "margin"),
         ({"weight_rate": -1.0}, "weight_rate"),

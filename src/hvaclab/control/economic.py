@@ -51,20 +51,22 @@ class EconomicSettings:
 
     sample_time: float = 600.0
     """Control period; the model's sample time. [s]"""
-    blocks: tuple[int, ...] = (1, 1, 1, 1, 2, 2, 4)
-    """Lengths of the move blocks; their sum is the prediction horizon (default 12 = 2 h). [-]"""
+    blocks: tuple[int, ...] = (1, 1, 1, 1, 2, 2, 4, 6, 6, 12, 12, 12, 12)
+    """Lengths of the move blocks; their sum is the prediction horizon (default 72 = 12 h: long
+    enough to see that cooling the building mass at dawn, at a high COP, lowers the afternoon
+    load). [-]"""
     band: ComfortBand = field(default_factory=ComfortBand)
     """Comfort band (soft)."""
     binary_blocks: int = 4
     """How many leading blocks carry a binary on/off decision; later blocks relax it to
     [0, 1] (far moves are re-planned anyway: the relaxation buys a long horizon cheaply). [-]"""
-    margin: float = 0.1
+    margin: float = 0.05
     """The optimiser aims this far inside the band's limits (model error). [K]"""
     discomfort_price: float = 5.0
     """Linear price of discomfort. [kWh per K h]"""
     discomfort_price_quadratic: float = 20.0
     """Quadratic price of discomfort. [kWh per (K^2 h)]"""
-    weight_rate: float = 3.0
+    weight_rate: float = 1.0
     """Penalty on command changes between blocks. [kWh per unit command squared]"""
     command_min: float = COMMAND_MIN
     """Smallest running command. [-]"""
@@ -397,7 +399,7 @@ def default_economic_models(sample_time: float = 600.0, seed: int = 0):
     return economic_models(None, sample_time, seed)
 
 
-def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0):
+def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estimator="oe"):
     """
     Identify the temperature model (inputs command, running flag, outdoor temperature) and
     the power model on a plant, from a multi-level excitation with off periods.
@@ -414,15 +416,18 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0):
     from hvaclab.ident.statespace import stack_models
 
     data = identification_data(
-        "multilevel", sample_time, plant=plant, seed=seed, off_probability=0.3
-    )
+        "multilevel", sample_time, plant=plant, seed=seed, off_probability=0.4,
+        power_average=True, min_hold=3600.0, max_hold=8 * 3600.0,
+    )  # fmt: skip
     u = data["speed"].to_numpy()
     inputs = np.column_stack([u, (u > 0).astype(float), data["temp_out"].to_numpy()])
     outputs = {"temp_in": data["temp_in"].to_numpy()}
-    table = order_search(outputs, inputs, input_names=ECONOMIC_INPUTS, nk=range(0, 2))
+    table = order_search(
+        outputs, inputs, input_names=ECONOMIC_INPUTS, nk=range(0, 2), estimator=estimator
+    )
     structure = select_structure(table, priority=("temp_in",))["selected"]
     n_train = int(table.attrs["n_train"])
-    fitted = structure.model().fit(outputs["temp_in"][:n_train], inputs[:n_train])
+    fitted = structure.model(estimator).fit(outputs["temp_in"][:n_train], inputs[:n_train])
     model = stack_models(
         {"temp_in": fitted}, sample_time, manipulated=(0, 1), disturbances=(2,),
         input_names=ECONOMIC_INPUTS, units={"on": "-"},

@@ -99,6 +99,9 @@ def identification_data(
     plant=None,
     seed: int = 0,
     off_probability: float = 0.0,
+    power_average: bool = False,
+    min_hold: float = 1800.0,
+    max_hold: float = 3 * 3600.0,
 ) -> pd.DataFrame:
     """
     Run the plant open loop under an excitation and sample it for identification.
@@ -115,6 +118,13 @@ def identification_data(
         Seed of the random signals.
     off_probability : float, default 0
         For ``multilevel``: the share of holds spent off.
+    power_average : bool, default False
+        Give each sample's powers as their means over the sample interval instead of over its
+        first plant step: the energy the command of the sample costs, speed ramp and start-up
+        included (what an energy model needs; the first-step values lag a changed command).
+    min_hold, max_hold : float, default 1800 and 10800
+        For ``prbs`` and ``multilevel``: shortest and longest hold of a level (see
+        :func:`excitation`). [s]
 
     Returns
     -------
@@ -136,11 +146,19 @@ def identification_data(
         )
     per_sample = round(ratio)
     n_samples = plant.n_steps // per_sample
-    u = excitation(signal, n_samples, sample_time, seed=seed, off_probability=off_probability)
+    u = excitation(
+        signal, n_samples, sample_time, seed=seed, off_probability=off_probability,
+        min_hold=min_hold, max_hold=max_hold,
+    )  # fmt: skip
     commands = np.repeat(u, per_sample)
     commands = np.concatenate([commands, np.full(plant.n_steps - commands.size, u[-1])])
-    ts = plant.run(commands).timeseries.iloc[: n_samples * per_sample : per_sample]
+    full = plant.run(commands).timeseries
+    ts = full.iloc[: n_samples * per_sample : per_sample]
     data = pd.DataFrame({"speed": u, "temp_out": ts["temp_out"].to_numpy()}, index=ts.index)
     for name in OUTPUTS:
-        data[name] = ts[name].to_numpy()
+        values = ts[name].to_numpy()
+        if power_average and name != "temp_in":
+            values = full[name].to_numpy()[: n_samples * per_sample]
+            values = values.reshape(n_samples, per_sample).mean(axis=1)
+        data[name] = values
     return data

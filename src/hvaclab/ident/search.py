@@ -82,11 +82,25 @@ class ArxStructure:
         """Free parameters of one output's model, ``na + nb * n_inputs``. [-]"""
         return self.na + self.nb * len(self.nk_per_input)
 
-    def model(self) -> ArxModel:
-        """An unfitted :class:`ArxModel` with this structure."""
-        return ArxModel(
-            na=self.na, nb=(self.nb,) * len(self.nk_per_input), nk=tuple(self.nk_per_input)
-        )
+    def model(self, estimator: str = "arx") -> ArxModel:
+        """
+        An unfitted model with this structure: an :class:`ArxModel` (``estimator="arx"``) or
+        an :class:`~hvaclab.ident.oe.OutputErrorModel` (``"oe"``).
+        """
+        if estimator not in ESTIMATORS:
+            raise ConfigError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
+        cls = ArxModel if estimator == "arx" else _oe_class()
+        return cls(na=self.na, nb=(self.nb,) * len(self.nk_per_input), nk=tuple(self.nk_per_input))
+
+
+#: Estimators :func:`order_search` can use: equation error (ARX) or simulation error (OE).
+ESTIMATORS = ("arx", "oe")
+
+
+def _oe_class():
+    from hvaclab.ident.oe import OutputErrorModel
+
+    return OutputErrorModel
 
 
 def _orders(values, name: str, minimum: int) -> list[int]:
@@ -114,6 +128,7 @@ def order_search(
     train_fraction: float = 0.7,
     input_names: Sequence[str] = ("speed", "temp_out"),
     nk_min_per_input: Sequence[int] | None = None,
+    estimator: str = "arx",
 ) -> pd.DataFrame:
     """
     Fit every ARX structure of a grid to every output and score it.
@@ -140,6 +155,10 @@ def order_search(
         may still act at once: MATLAB's MPC rejects a direct feedthrough from a manipulated
         variable (it allows one from a measured disturbance). Grid points that become
         duplicates are kept once (with the larger grid ``nk``). [samples]
+    estimator : {"arx", "oe"}, default "arx"
+        ``"oe"`` refines every structure's ARX estimate on the simulation error
+        (:class:`~hvaclab.ident.oe.OutputErrorModel`); its criteria are then on the
+        simulation error too.
 
     Returns
     -------
@@ -162,6 +181,8 @@ def order_search(
     """
     if not isinstance(outputs, Mapping) or not outputs:
         raise ConfigError("outputs must be a non-empty mapping of output name to series")
+    if estimator not in ESTIMATORS:
+        raise ConfigError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
     u = _as_inputs(inputs, None, "inputs")
     n_total, n_inputs = u.shape
     names = tuple(input_names)
@@ -216,7 +237,7 @@ def order_search(
             row = {"output": out_name, "na": s.na, "nb": s.nb, "nk": s.nk}
             row["n_params"] = s.n_params
             try:
-                model = s.model().fit(y_train, u_train)
+                model = s.model(estimator).fit(y_train, u_train)
             except DataError as exc:
                 failed.append(f"{out_name} {s.label}: {exc}")
                 row.update(dict.fromkeys(TABLE_COLUMNS[5:], np.nan), n_samples=0)
@@ -258,7 +279,7 @@ def order_search(
     table = table[[*TABLE_COLUMNS, "n_samples", *(f"nk_{n}" for n in names)]]
     int_columns = ["na", "nb", "nk", "n_params", "n_samples", *(f"nk_{n}" for n in names)]
     table[int_columns] = table[int_columns].astype(int)
-    table.attrs.update(input_names=names, n_train=n_train, n_test=n_test)
+    table.attrs.update(input_names=names, n_train=n_train, n_test=n_test, estimator=estimator)
     return table
 
 

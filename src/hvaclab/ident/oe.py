@@ -1,0 +1,184 @@
+r"""
+Output-error (OE) estimation: the ARX structure's coefficients refined to minimise the
+*simulation* error instead of the one-step equation error.
+
+An ARX fit minimises :math:`\sum (A(q) y - B(q) u)^2`, which weights the residual by
+:math:`A(q)`, a high-pass filter for a slow thermal system: it fits the fast dynamics and
+leaves the slow ones (the building mass, hours to days) poorly determined. Here that is the
+difference between a model that sees pre-cooling in the morning still helping in the afternoon
+and one that forgets it within two hours. The output-error model
+
+.. math::
+
+    y(t) = \sum_j \frac{B_j(q)}{F(q)} u_j(t) + e(t)
+
+has the same transfer function as the ARX model with :math:`A = F`, so it converts to the
+same state space (:func:`hvaclab.ident.statespace.arx_to_statespace`), but its coefficients
+minimise :math:`\sum_t (y(t) - \hat y_{sim}(t))^2` over the estimation record, started from the
+measured samples before it (MATLAB's ``oe`` with the ARX estimate as initial guess; Ljung,
+*System Identification*, 2nd ed., section 4.2). The minimisation is Levenberg-Marquardt on the
+exact simulation residuals (:func:`scipy.optimize.least_squares`), each residual evaluation one
+``lfilter`` call.
+
+Because the noise model is 1, the k-step predictor of an OE model is its simulation for every
+k; :meth:`OutputErrorModel.predict` returns that.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.optimize
+import scipy.signal
+
+from hvaclab.errors import DataError
+from hvaclab.ident import metrics
+from hvaclab.ident.arx import ArxModel, _as_inputs, _as_output, _check_lengths
+
+__all__ = ["OutputErrorModel"]
+
+#: Largest pole modulus accepted for the refined model: a simulation model must be stable.
+_STABLE = 1.0 - 1e-9
+
+
+class OutputErrorModel(ArxModel):
+    r"""
+    MISO output-error model :math:`y = \sum_j B_j/F\, u_j + e`, estimated by minimising the
+    simulation error from the ARX estimate.
+
+    Parameters and attributes are those of :class:`~hvaclab.ident.arx.ArxModel` (``a_`` holds
+    the coefficients of :math:`F(q)`), with these differences:
+
+    Attributes
+    ----------
+    loss_ : float
+        Mean squared *simulation* error on the estimation samples. [unit of y²]
+    param_cov_ : ndarray
+        :math:`\hat\sigma^2 (J^\top J)^{-1}` from the Jacobian of the simulation residuals.
+    arx_theta_ : ndarray
+        The ARX estimate the refinement started from.
+    arx_loss_ : float
+        Mean squared simulation error of that ARX estimate. [unit of y²]
+    n_evaluations_ : int
+        Residual evaluations used by the minimisation.
+
+    Examples
+    --------
+    >>> model = OutputErrorModel(na=3, nb=(3, 3), nk=(1, 0)).fit(y, u)  # doctest: +SKIP
+    >>> model.loss_ <= model.arx_loss_  # doctest: +SKIP
+    True
+    """
+
+    def __repr__(self) -> str:
+        return "OutputErrorModel" + super().__repr__()[len("ArxModel") :]
+
+    def _set_theta(self, theta: np.ndarray) -> None:
+        na = len(self.a_)
+        self.theta_ = np.asarray(theta, dtype=float).copy()
+        self.a_ = self.theta_[:na].copy()
+        splits = np.cumsum((na, *self.nb_))
+        self.b_ = [self.theta_[splits[j] : splits[j + 1]].copy() for j in range(len(self.nb_))]
+
+    def _sim_residuals(self, theta, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Simulation error on samples ``n_lags_`` onwards for coefficients ``theta``."""
+        self._set_theta(theta)
+        n, na = self.n_lags_, len(self.a_)
+        need_u = max(k + b for k, b in zip(self.nk_, self.nb_, strict=True)) - 1
+        y_sim = self._simulate(u[n:], y[n - na : n], u[n - need_u : n])
+        resid = y_sim - y[n:]
+        # An unstable trial step diverges; a large finite residual makes the solver reject it.
+        return np.where(np.isfinite(resid), resid, 1e6)
+
+    def _sim_jacobian(self, theta, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        r"""
+        Exact Jacobian of :meth:`_sim_residuals`: with the initial conditions fixed,
+        :math:`F(q)\,\partial\hat y/\partial f_i = -q^{-i}\hat y` and
+        :math:`F(q)\,\partial\hat y/\partial b_{j,i} = q^{-n_{k,j}-i+1} u_j`, all columns
+        filtered by :math:`1/F(q)` in one ``lfilter`` call.
+        """
+        n, na = self.n_lags_, len(self.a_)
+        n_total = y.shape[0]
+        y_full = y.copy()
+        y_full[n:] = self._sim_residuals(theta, y, u) + y[n:]
+        drive = np.empty((n_total - n, theta.size))
+        for i in range(1, na + 1):
+            drive[:, i - 1] = -y_full[n - i : n_total - i]
+        col = na
+        for j, (k, nb) in enumerate(zip(self.nk_, self.nb_, strict=True)):
+            for i in range(nb):
+                lag = k + i
+                drive[:, col] = u[n - lag : n_total - lag, j]
+                col += 1
+        with np.errstate(over="ignore", invalid="ignore"):
+            jac = scipy.signal.lfilter([1.0], self.a_poly_, drive, axis=0)
+        return np.where(np.isfinite(jac), jac, 0.0)
+
+    def fit(self, y, u) -> OutputErrorModel:
+        """
+        Estimate by ARX, then refine the coefficients on the simulation error.
+
+        Parameters
+        ----------
+        y : array_like, shape (N,)
+            Measured output. [any unit]
+        u : array_like, shape (N, n_inputs) or (N,)
+            Measured inputs. [any unit per column]
+
+        Returns
+        -------
+        OutputErrorModel
+            ``self``, fitted. If the refinement would leave the model unstable (or does not
+            improve the simulation), the ARX estimate is kept.
+
+        Raises
+        ------
+        ConfigError, DataError
+            As :meth:`ArxModel.fit`.
+        """
+        super().fit(y, u)
+        y = _as_output(y)
+        u = _as_inputs(u, None)
+        _check_lengths(y, u)
+        theta0 = self.theta_.copy()
+        arx_resid = self._sim_residuals(theta0, y, u)
+        arx_loss = float(arx_resid @ arx_resid) / arx_resid.size
+        # Scale each parameter by its ARX magnitude so the steps are relative.
+        scale = np.maximum(np.abs(theta0), 1e-6)
+        with np.errstate(over="ignore", invalid="ignore"):
+            sol = scipy.optimize.least_squares(
+                self._sim_residuals, theta0, jac=self._sim_jacobian, args=(y, u), method="lm",
+                x_scale=scale, xtol=1e-10, ftol=1e-10, max_nfev=100 * (theta0.size + 1),
+            )  # fmt: skip
+        theta, resid = sol.x, sol.fun
+        loss = float(resid @ resid) / resid.size
+        na = len(self.a_)
+        pole_max = float(np.max(np.abs(np.roots(np.r_[1.0, theta[:na]])))) if na else 0.0
+        if not np.isfinite(loss) or loss > arx_loss or pole_max >= _STABLE:
+            theta, resid, loss = theta0, arx_resid, arx_loss
+        self._set_theta(theta)
+        m, d = resid.size, theta.size
+        self.arx_theta_ = theta0
+        self.arx_loss_ = arx_loss
+        self.n_evaluations_ = int(sol.nfev)
+        self.loss_ = loss
+        self.n_samples_ = m
+        if m <= d:
+            raise DataError(f"{self!r} needs more than {d} samples for its {d} parameters")
+        self.noise_variance_ = float(resid @ resid) / (m - d)
+        jac = np.asarray(sol.jac) if theta is sol.x else None
+        if jac is not None and np.all(np.isfinite(jac)):
+            self.param_cov_ = self.noise_variance_ * np.linalg.pinv(jac.T @ jac)
+            self.param_std_ = np.sqrt(np.clip(np.diag(self.param_cov_), 0.0, None))
+        self.fpe_ = metrics.fpe(self.loss_, m, d)
+        self.naic_ = metrics.naic(self.loss_, m, d) if self.loss_ > 0 else -np.inf
+        return self
+
+    def predict(self, y, u, horizon: int | float | None = 1) -> np.ndarray:
+        """
+        The model's prediction over a record: for an output-error model every k-step
+        predictor is the simulation from the first ``n_lags_`` samples (the horizon is
+        checked, then ignored).
+
+        See :meth:`ArxModel.predict` for the parameters and the return value.
+        """
+        super().predict(y[: self.n_lags_ + 1], u[: self.n_lags_ + 1], horizon)  # checks
+        return super().predict(y, u, horizon=None)
