@@ -19,10 +19,12 @@ electrical power identified from data (:math:`p_2 \ge 0`), and :math:`s_i \ge 0`
 of the comfort band by the predicted indoor temperature at step :math:`i` (a soft constraint,
 priced in kWh per K h).
 
-The temperature model is identified like the study's (one MISO ARX, converted to state space)
-but with the running flag :math:`\delta` as an input beside the command: a compressor at
-minimum speed cools far more than a linear model through 0.23 and 0 would say, and the flag
-carries that step. The identification run uses multi-level random commands with off periods.
+The temperature model has the study's form (one MISO model with the ARX structure, converted to
+state space) but the running flag :math:`\delta` as an input beside the command: a compressor
+at minimum speed cools far more than a linear model through 0.23 and 0 would say, and the flag
+carries that step. It is estimated by output error (:mod:`hvaclab.ident.oe`) on multi-level
+random commands held 1 to 8 h with off periods, so that its slow mode (the building mass)
+holds over the 12 h horizon; the power model is fitted to interval-mean powers.
 """
 
 from __future__ import annotations
@@ -404,6 +406,18 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
     Identify the temperature model (inputs command, running flag, outdoor temperature) and
     the power model on a plant, from a multi-level excitation with off periods.
 
+    Parameters
+    ----------
+    plant : Plant, optional
+        The plant to run the identification experiment on (default: the default plant).
+    sample_time : float, default 600
+        [s]
+    seed : int, default 0
+        Seed of the excitation.
+    estimator : {"oe", "arx"}, default "oe"
+        Output error (the coefficients minimise the simulation error: what a 12 h plan
+        needs) or ARX (the study's method).
+
     Returns
     -------
     model : StateSpaceModel
@@ -414,10 +428,16 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
     from hvaclab.ident.excitation import identification_data
     from hvaclab.ident.search import order_search, select_structure, structure_rows
     from hvaclab.ident.statespace import stack_models
+    from hvaclab.plant.plant import Plant
 
+    plant = plant if plant is not None else Plant()
+    # Holds of 1 to 8 h reach the building mass; a short record gets proportionally shorter
+    # holds (a sixth and a twenty-fourth of it), so it still holds several levels.
+    duration = plant.n_steps * plant.dt
+    max_hold = min(8 * 3600.0, duration / 6)
     data = identification_data(
         "multilevel", sample_time, plant=plant, seed=seed, off_probability=0.4,
-        power_average=True, min_hold=3600.0, max_hold=8 * 3600.0,
+        power_average=True, min_hold=min(3600.0, duration / 24), max_hold=max_hold,
     )  # fmt: skip
     u = data["speed"].to_numpy()
     inputs = np.column_stack([u, (u > 0).astype(float), data["temp_out"].to_numpy()])
