@@ -146,7 +146,7 @@ class OutputErrorModel(ArxModel):
         with np.errstate(over="ignore", invalid="ignore"):
             sol = scipy.optimize.least_squares(
                 self._sim_residuals, theta0, jac=self._sim_jacobian, args=(y, u), method="lm",
-                x_scale=scale, xtol=1e-10, ftol=1e-10, max_nfev=100 * (theta0.size + 1),
+                x_scale=scale, xtol=1e-10, ftol=1e-10, max_nfev=20 * (theta0.size + 1),
             )  # fmt: skip
         theta, resid = sol.x, sol.fun
         loss = float(resid @ resid) / resid.size
