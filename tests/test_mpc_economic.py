@@ -160,3 +160,37 @@ def test_bad_settings(kwargs, match):
         EconomicSettings(**kwargs)
     with pytest.raises(ConfigError, match="unknown"):
         make_economic(horizon=3)
+
+
+@pytest.mark.parametrize(("speed", "temp_out"), [(0.23, 26.0), (0.6, 32.0), (1.0, 38.0)])
+def test_identified_power_model_matches_the_units_steady_power(models, speed, temp_out):
+    # Fitted to interval means it predicts the steady power; fitted to each sample's first
+    # plant step it lagged every command change (25 % high at minimum speed).
+    from hvaclab.plant.plant import steady_state
+
+    power = models[1]
+    real = steady_state(speed, 26.5, temp_out, 0.0105)["power_elec"]
+    assert float(power(speed, 1.0, temp_out)) == pytest.approx(real, rel=0.08)
+
+
+def test_identified_temperature_model_keeps_the_mass_memory(models):
+    # A 3 h minimum-speed pulse at dawn still lowers the noon temperature on the plant by
+    # about 0.7 K; the model must keep most of that (ARX on short holds kept under half).
+    from hvaclab.plant.plant import Plant
+
+    model = models[0]
+    base = np.zeros(288)
+    pulse = base.copy()
+    pulse[30:48] = 0.23  # 05:00 to 08:00
+    plant_t, model_t = [], []
+    for commands in (base, pulse):
+        ts = Plant().run(np.repeat(commands, 60)).timeseries
+        plant_t.append(ts["temp_in"].to_numpy()[::60])
+        temp_out = ts["temp_out"].to_numpy()[::60]
+        u = np.column_stack([commands, (commands > 0).astype(float)])
+        model_t.append(model.simulate(u, temp_out[:, None])[:, 0])
+    noon = 12 * 6
+    plant_effect = plant_t[1][noon] - plant_t[0][noon]
+    model_effect = model_t[1][noon] - model_t[0][noon]
+    assert plant_effect < -0.3
+    assert model_effect == pytest.approx(plant_effect, rel=0.3)
