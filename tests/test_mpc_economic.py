@@ -52,14 +52,15 @@ def _brute_force(mpc, xa, d, u_prev):
         z = cp.Variable(nz)
         u, delta, slack = z[:nb], z[nb : 2 * nb], z[2 * nb :]
         y = free + mpc._su @ z[: 2 * nb]
+        slack_of_step = slack[mpc._block_of]  # one slack per block, shared by its steps
         cons = [
             u <= delta,
             u >= s.command_min * delta,
             delta >= 0,
             delta <= 1,
             slack >= 0,
-            y - slack <= s.band.upper - s.margin,
-            y + slack >= s.band.lower + s.margin,
+            y - slack_of_step <= s.band.upper - s.margin,
+            y + slack_of_step >= s.band.lower + s.margin,
         ]
         cons += [delta[j] == pattern[j] for j in range(s.binary_blocks)]  # fmt: skip
         prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(h)) + f @ z), cons)
@@ -114,12 +115,15 @@ def test_objective_equals_energy_discomfort_and_rate_of_a_plan(models):
         u_prev = rng.uniform(0, 1)
         on = rng.integers(0, 2, nb).astype(float)
         u = on * rng.uniform(0.23, 1.0, nb)
-        slack = rng.uniform(0, 0.5, p)
+        slack = rng.uniform(0, 0.5, nb)  # one per block: the block's largest violation
         z = np.concatenate([u, on, slack])
         objective = 0.5 * z @ mpc._hessian @ z + mpc.linear_cost(d, u_prev) @ z
         steps = mpc._block_of
         energy = np.sum(power(u[steps], on[steps], d[:p]) - power.standby) * hours / 1e3
-        discomfort = np.sum(s.discomfort_price * slack + s.discomfort_price_quadratic * slack**2)
+        lengths = np.asarray(s.blocks)
+        discomfort = np.sum(
+            lengths * (s.discomfort_price * slack + s.discomfort_price_quadratic * slack**2)
+        )
         moves = np.concatenate([[u_prev], u])
         rate = s.weight_rate * np.sum(np.diff(moves) ** 2) - s.weight_rate * u_prev**2
         proximal = 0.5e-6 * np.sum(on**2)

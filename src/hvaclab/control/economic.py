@@ -11,13 +11,14 @@ branch and bound. The cost over the horizon is
 .. math::
 
     J = \sum_i \Delta t\, \hat P(u_i, \delta_i, T_{out,i})
-      + \sum_i \big(\rho_1 s_i + \rho_2 s_i^2\big)
-      + w_{\Delta}\sum_i (u_i - u_{i-1})^2,
+      + \sum_j L_j \Delta t \big(\rho_1 s_j + \rho_2 s_j^2\big)
+      + w_{\Delta}\sum_j (u_j - u_{j-1})^2,
 
-with :math:`\hat P = \delta (p_0 + p_3 T_{out}) + p_1 u + p_2 u^2` a convex model of the
-electrical power identified from data (:math:`p_2 \ge 0`), and :math:`s_i \ge 0` the violation
-of the comfort band by the predicted indoor temperature at step :math:`i` (a soft constraint,
-priced in kWh per K h).
+with :math:`\hat P = \delta (p_0 + p_3 T_{out}) + (p_1 + p_4 T_{out}) u + p_2 u^2` a convex
+model of the electrical power identified from data (:math:`p_2 \ge 0`), and :math:`s_j \ge 0`
+the largest violation of the comfort band by the predicted indoor temperature over move block
+:math:`j` of :math:`L_j` steps (a soft constraint, priced in kWh per K h; exact for the
+one-step blocks at the start of the plan).
 
 The temperature model has the study's form (one MISO model with the ARX structure, converted to
 state space) but the running flag :math:`\delta` as an input beside the command: a compressor
@@ -227,8 +228,11 @@ class EconomicMPC(Controller):
             su[i - 1, nb + last] += d_u[1]
             sd[i - 1, i] += d_d
         self._sx, self._sd, self._su = sx, sd, su
-        # Decision z = [u (nb), delta (nb), s (p)].
-        nz = 2 * nb + p
+        # Decision z = [u (nb), delta (nb), s (nb)]: one slack per block, the largest violation
+        # over the block's steps (exact for the one-step blocks near the start; an upper bound
+        # further out, where plans are re-made anyway). A slack per step made every QP carry
+        # one active bound per step: 15x slower for a 72-step horizon.
+        nz = 3 * nb
         self._nz = nz
         hours = s.sample_time / _S_PER_H
         h = np.zeros((nz, nz))
@@ -243,16 +247,18 @@ class EconomicMPC(Controller):
             h[j - 1, j - 1] += 2.0 * w
             h[j, j - 1] -= 2.0 * w
             h[j - 1, j] -= 2.0 * w
-        # Discomfort, priced per K h: each step lasts `hours`.
-        for i in range(p):
-            h[2 * nb + i, 2 * nb + i] += 2.0 * s.discomfort_price_quadratic * hours
+        # Discomfort, priced per K h: block j's violation lasts its length times `hours`.
+        for j in range(nb):
+            h[2 * nb + j, 2 * nb + j] += (
+                2.0 * s.discomfort_price_quadratic * hours * self._block_len[j]
+            )
         # A small proximal term on delta keeps the relaxations strictly convex.
         for j in range(nb):
             h[nb + j, nb + j] += 1e-6
         self._hessian = h
         # Constraints: simple bounds on z, then
         #   u_j - delta_j <= 0, u_j - cmin delta_j >= 0,
-        #   Y_i - s_i <= upper - margin, Y_i + s_i >= lower + margin.
+        #   Y_i - s_b(i) <= upper - margin, Y_i + s_b(i) >= lower + margin.
         rows = []
         for j in range(nb):
             r = np.zeros(nz)
@@ -265,16 +271,16 @@ class EconomicMPC(Controller):
         for i in range(p):
             r = np.zeros(nz)
             r[: 2 * nb] = su[i]
-            r[2 * nb + i] = -1.0
+            r[2 * nb + block_of[i]] = -1.0
             rows.append(r)
         for i in range(p):
             r = np.zeros(nz)
             r[: 2 * nb] = su[i]
-            r[2 * nb + i] = 1.0
+            r[2 * nb + block_of[i]] = 1.0
             rows.append(r)
         self._a_ineq = np.array(rows)
-        lower_z = np.concatenate([np.zeros(2 * nb), np.zeros(p)])
-        upper_z = np.concatenate([np.ones(2 * nb), np.full(p, _INF)])
+        lower_z = np.zeros(3 * nb)
+        upper_z = np.concatenate([np.ones(2 * nb), np.full(nb, _INF)])
         self._lower0 = np.concatenate(
             [lower_z, np.full(nb, -_INF), np.zeros(nb), np.full(p, -_INF), np.zeros(p)]
         )
@@ -311,7 +317,7 @@ class EconomicMPC(Controller):
         f[nb : 2 * nb] = np.bincount(self._block_of, power.p0 + power.p3 * temps, nb)
         f[nb : 2 * nb] *= kwh_per_watt
         f[0] -= 2.0 * s.weight_rate * u_prev
-        f[2 * nb :] = s.discomfort_price * s.sample_time / _S_PER_H
+        f[2 * nb :] = s.discomfort_price * s.sample_time / _S_PER_H * self._block_len
         return f
 
     def optimal_moves(self, xa, d, u_prev):
@@ -363,7 +369,7 @@ class EconomicMPC(Controller):
             "nodes": float(info.get("nodes", 0)) if isinstance(info, dict) else 0.0,
             "predicted": predicted,
             "energy_kwh": energy if np.isfinite(energy) else 0.0,
-            "discomfort_kh": float(np.sum(z[2 * nb :]) * hours) if status >= 1 else 0.0,
+            "discomfort_kh": float(z[2 * nb :] @ self._block_len * hours) if status >= 1 else 0.0,
         }
         return u
 
