@@ -92,7 +92,7 @@ def test_identify_command_writes_orders_model_and_figures(tmp_path):
 @pytest.mark.parametrize(
     "args",
     [["--signal", "chirp"], ["--train-fraction", "1.5"], ["--sample-time", "0"],
-     ["--sample-time", "605"]],
+     ["--sample-time", "605"], ["--estimator", "pem"]],
 )  # fmt: skip
 def test_identify_bad_options_are_one_error_line(args, tmp_path, capsys):
     status = main(["identify", *args, "--out", str(tmp_path / "o")])
@@ -100,3 +100,19 @@ def test_identify_bad_options_are_one_error_line(args, tmp_path, capsys):
     assert status == EXIT_BAD_INPUT
     assert len(err) == 1 and err[0].startswith("error: ")
     assert not (tmp_path / "o").exists()
+
+
+def test_output_error_identification_on_multilevel_data():
+    # Output error fits what the order search scores (the simulation). On multi-level data it
+    # simulates the test part about as well as ARX or better, never fits the estimation part
+    # worse, and the result records which estimator made it. (On the study's single step it
+    # generalises worse: docs/identification.md.)
+    data = identification_data("multilevel", 600.0, seed=0)
+    grid = {"na": [3, 4], "nb": [3, 4], "nk": [0, 1]}
+    arx = identify(data=data, signal="multilevel", **grid)
+    oe = identify(data=data, signal="multilevel", estimator="oe", **grid)
+    assert oe.estimator == "oe" and oe.meta()["estimator"] == "oe"
+    assert all(type(m).__name__ == "OutputErrorModel" for m in oe.models.values())
+    assert all(m.loss_ <= m.arx_loss_ for m in oe.models.values())
+    for name in ("temp_in", "power_elec"):
+        assert oe.fit_test_pct[name] > arx.fit_test_pct[name] - 1.0

@@ -394,6 +394,9 @@ def identify(
     ] = "step",
     seed: Annotated[int, typer.Option(help="Seed of the random excitations.")] = 0,
     train_fraction: Annotated[float, typer.Option(help="Estimation share of the data.")] = 0.7,
+    estimator: Annotated[
+        str, typer.Option(help="arx (the study's) or oe (output error: fits the simulation).")
+    ] = "arx",
 ):
     """The identification study: excitation run, ARX order search, chosen model.
 
@@ -408,6 +411,7 @@ def identify(
     from hvaclab.ident import save_model, summary_table
     from hvaclab.ident.excitation import SIGNALS
     from hvaclab.ident.pipeline import identify as run_identification
+    from hvaclab.ident.search import ESTIMATORS
     from hvaclab.report.figures import (
         plot_identification_data,
         plot_order_criteria,
@@ -422,10 +426,15 @@ def identify(
         raise ConfigError(f"--train-fraction {train_fraction} is outside 0.1..0.95")
     if not 10.0 <= sample_time <= 3600.0:
         raise ConfigError(f"--sample-time {sample_time} s is outside 10..3600 s")
+    if estimator not in ESTIMATORS:
+        raise ConfigError(
+            f"unknown --estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}"
+        )
     t0 = time.perf_counter()
     result = run_identification(
-        signal=signal, sample_time=sample_time, seed=seed, train_fraction=train_fraction
-    )
+        signal=signal, sample_time=sample_time, seed=seed, train_fraction=train_fraction,
+        estimator=estimator,
+    )  # fmt: skip
     wall = time.perf_counter() - t0
     out_dir.mkdir(parents=True, exist_ok=True)
     io.write_frame_csv(out_dir / "orders.csv", result.table.set_index("output"))
@@ -438,7 +447,9 @@ def identify(
         save_figure(axes, out_dir / f"{name}.png")
 
     best = summary_table(result.table).head(6)
-    table = Table(title=Text(f"hvaclab identify: {signal} excitation, Ts = {sample_time:g} s"))
+    table = Table(
+        title=Text(f"hvaclab identify: {signal} excitation, {estimator}, Ts = {sample_time:g} s")
+    )
     for name in ("structure", "mean FPE", "mean nAIC", "mean FIT [%]"):
         table.add_column(Text(name), justify="right")
     for _, row in best.iterrows():

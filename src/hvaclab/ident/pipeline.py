@@ -41,6 +41,8 @@ class IdentificationResult:
     """Samples in the training part."""
     signal: str
     """Excitation signal name."""
+    estimator: str = "arx"
+    """``"arx"`` (equation error, the study's) or ``"oe"`` (output error)."""
 
     @property
     def sample_time(self) -> float:
@@ -65,6 +67,7 @@ class IdentificationResult:
             "fit_test_pct": self.fit_test_pct,
             "training": {"start": float(t[0]), "end": float(t[self.n_train - 1])},
             "signal": self.signal,
+            "estimator": self.estimator,
             "structure": self.selected.label,
             "fpe_min": self.fpe_min.label,
             "naic_min": self.naic_min.label,
@@ -84,6 +87,7 @@ def identify(
     nk=range(0, 3),
     nk_min_per_input=None,
     priority=("temp_in", "power_elec"),
+    estimator: str = "arx",
 ) -> IdentificationResult:
     """
     Identify one MISO ARX model per output and the state-space model for control.
@@ -101,6 +105,10 @@ def identify(
         The grid (see :func:`~hvaclab.ident.search.order_search`).
     priority : sequence of str
         Outputs whose test FIT chooses the structure.
+    estimator : {"arx", "oe"}, default "arx"
+        Equation error (the study's ARX) or output error
+        (:class:`~hvaclab.ident.oe.OutputErrorModel`: the coefficients minimise the simulation
+        error; slower, better over long horizons).
 
     Returns
     -------
@@ -119,12 +127,14 @@ def identify(
         train_fraction=train_fraction,
         input_names=INPUTS,
         nk_min_per_input=nk_min_per_input,
+        estimator=estimator,
     )
     choice = select_structure(table, priority)
     n_train = int(table.attrs["n_train"])
     structure = choice["selected"]
     models: dict[str, ArxModel] = {
-        name: structure.model().fit(y[:n_train], inputs[:n_train]) for name, y in outputs.items()
+        name: structure.model(estimator).fit(y[:n_train], inputs[:n_train])
+        for name, y in outputs.items()
     }
     sample = float(np.median(np.diff(data.index.to_numpy())))
     system = stack_models(models, sample_time=sample, input_names=INPUTS)
@@ -142,4 +152,5 @@ def identify(
         fit_test_pct=fit,
         n_train=n_train,
         signal=signal,
+        estimator=estimator,
     )
