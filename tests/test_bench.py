@@ -100,6 +100,9 @@ def test_the_study_headline_on_our_plant(default_run):
     assert k["mpc-gradient"]["energy_elec"] < k["pi-hysteresis"]["energy_elec"]
     assert k["pi-hysteresis"]["energy_elec"] < k["on-off"]["energy_elec"]
     assert k["mpc-economic"]["discomfort"] < k["mpc-gradient"]["discomfort"]
+    # The target for hvaclab's own controller (met by 0.1 %: docs/controllers.md). A
+    # change that breaks it must be looked at and reported, not the assertion relaxed.
+    assert k["mpc-economic"]["energy_elec"] <= k["mpc-gradient"]["energy_elec"]
 
 
 def test_same_seed_gives_identical_kpis_apart_from_timing(tmp_path):
@@ -184,3 +187,25 @@ def test_a_short_period_benchmarks_too(tmp_path):
     assert main([*args, "--out", str(out)]) == 0
     data = json.loads((out / "kpis.json").read_text())
     assert list(data["controllers"]) == ["on-off", "pi-hysteresis", "mpc"]
+
+
+def test_controllers_respect_the_configured_units_minimum_command():
+    # A unit whose compressor cannot run below 0.35: every modulating controller (and the
+    # identification excitation behind the MPCs) must command 0 or at least 0.35, never a
+    # value the plant would have to round.
+    import dataclasses
+
+    from hvaclab.bench.benchmark import run_benchmark
+    from hvaclab.bench.config import BenchmarkConfig
+    from hvaclab.plant.heat_pump import HeatPumpParams
+    from hvaclab.weather import tirana_2023_07
+
+    weather = tirana_2023_07().select(hours=16)
+    config = BenchmarkConfig(heat_pump=dataclasses.replace(HeatPumpParams(), command_min=0.35))
+    ids = ("pi-hysteresis", "pi-variable-setpoint", "mpc", "mpc-economic")
+    result = run_benchmark(weather, config, controllers=ids)
+    for cid in ids:
+        commands = result.runs[cid].controller_log["command"].to_numpy()
+        running = commands[commands > 0]
+        assert running.size, cid
+        assert running.min() >= 0.35 - 1e-12, cid

@@ -84,14 +84,19 @@ def make_controller(cid: str, config: BenchmarkConfig, models: dict):
     from hvaclab.control import make
 
     settings = dict(config.controllers.get(cid, {}))
+    command_min = config.heat_pump.command_min  # the unit's, for every controller that modulates
     if cid in ("mpc", "mpc-gradient"):
         settings.setdefault("band", config.band)
         settings.setdefault("model", models["mpc"])
+        settings.setdefault("mv_min", command_min)
     elif cid == "mpc-economic":
         settings.setdefault("band", config.band)
         settings.setdefault("models", models["economic"])
+        settings.setdefault("command_min", command_min)
     elif cid in ("pi-variable-setpoint", "pi-variable-setpoint-gradient"):
         settings.setdefault("band", config.band)
+    if cid.startswith("pi-"):
+        settings.setdefault("command_min", command_min)
     return make(cid, **settings)
 
 

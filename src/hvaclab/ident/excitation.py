@@ -33,6 +33,7 @@ def excitation(
     min_hold: float = 1800.0,
     max_hold: float = 3 * 3600.0,
     off_probability: float = 0.0,
+    command_min: float = COMMAND_MIN,
 ) -> np.ndarray:
     """
     A compressor command sequence, one value per sample.
@@ -55,11 +56,13 @@ def excitation(
         [s]
     off_probability : float
         [-]
+    command_min : float, default 0.23
+        The unit's smallest running command (the low level of ``step`` and ``prbs``). [-]
 
     Returns
     -------
     ndarray
-        Commands in {0} U [0.23, 1]. [-]
+        Commands in {0} U [command_min, 1]. [-]
     """
     if signal not in SIGNALS:
         raise ConfigError(f"unknown excitation signal {signal!r}; expected one of {SIGNALS}")
@@ -67,8 +70,10 @@ def excitation(
         raise ConfigError("excitation needs at least one sample and a positive sample time")
     if not 0.0 <= off_probability < 1.0:
         raise ConfigError(f"off_probability {off_probability} is outside [0, 1)")
+    if not 0.0 < command_min < 1.0:
+        raise ConfigError(f"command_min {command_min} is outside (0, 1)")
     if signal == "step":
-        u = np.full(n_samples, COMMAND_MIN)
+        u = np.full(n_samples, command_min)
         # At step_at, or a quarter into a period shorter than 4 step_at (so both levels occur).
         k = min(round(step_at / sample_time), n_samples // 4)
         u[max(k, 1) :] = 1.0
@@ -81,12 +86,12 @@ def excitation(
     while k < n_samples:
         hold = int(rng.integers(hold_min, hold_max + 1))
         if signal == "prbs":
-            level = COMMAND_MIN if level == 1.0 else 1.0
+            level = command_min if level == 1.0 else 1.0
             hold = hold_min * int(rng.integers(1, max(2, hold_max // hold_min) + 1))
         elif rng.random() < off_probability:
             level = 0.0
         else:
-            level = float(rng.uniform(COMMAND_MIN, 1.0))
+            level = float(rng.uniform(command_min, 1.0))
         u[k : k + hold] = level
         k += hold
     return u
@@ -148,7 +153,7 @@ def identification_data(
     n_samples = plant.n_steps // per_sample
     u = excitation(
         signal, n_samples, sample_time, seed=seed, off_probability=off_probability,
-        min_hold=min_hold, max_hold=max_hold,
+        min_hold=min_hold, max_hold=max_hold, command_min=plant.heat_pump.command_min,
     )  # fmt: skip
     commands = np.repeat(u, per_sample)
     commands = np.concatenate([commands, np.full(plant.n_steps - commands.size, u[-1])])
