@@ -143,13 +143,22 @@ def _bad_inputs(tmp_path):
         "broken TOML": ["--config", str(bad_toml)],
         "missing config": ["--config", str(tmp_path / "none.toml")],
         "bad forecast": ["--forecast", "noisy:lots"],
+        "period too short": ["--hours", "3"],
+        "unit that cannot run": ["--config", str(_unit_min(tmp_path))],
     }
+
+
+def _unit_min(tmp_path):
+    path = tmp_path / "unit.toml"
+    path.write_text("[heat_pump]\ncommand_min = 1.0\n")
+    return path
 
 
 @pytest.mark.parametrize(
     "case",
     ["unknown controller", "weather without temperature", "unknown TOML key",
-     "negative floor area", "broken TOML", "missing config", "bad forecast"],
+     "negative floor area", "broken TOML", "missing config", "bad forecast",
+     "period too short", "unit that cannot run"],
 )  # fmt: skip
 def test_bad_options_are_one_error_line_and_leave_no_report(case, tmp_path, capsys):
     args = _bad_inputs(tmp_path)[case]

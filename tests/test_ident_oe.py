@@ -106,3 +106,44 @@ def test_order_search_with_oe_scores_simulation_error(record):
     assert oe_row["fit_sim_test"] > arx["fit_sim_test"].iloc[0]
     with pytest.raises(ConfigError, match="estimator"):
         order_search({"y": y}, u, estimator="pem")
+
+
+def test_unstable_poles_are_reflected_into_the_unit_circle():
+    from hvaclab.ident.oe import _pole_max, _stabilised
+
+    f = np.real(np.poly([1.25, 0.5]))[1:]  # poles 1.25 and 0.5
+    poles = np.sort(np.abs(np.roots(np.r_[1.0, _stabilised(f)])))
+    np.testing.assert_allclose(poles, [0.5, 0.8])
+    np.testing.assert_array_equal(_stabilised(F_TRUE), F_TRUE)  # stable: unchanged
+    assert _pole_max(np.array([])) == 0.0
+
+
+def test_oe_models_are_stable_even_where_arx_is_not():
+    # The study's single step excites the plant poorly: many ARX estimates of its grid are
+    # unstable. Every output-error model of the same grid must come out stable and finite.
+    import itertools
+
+    from hvaclab.ident.excitation import identification_data
+    from hvaclab.ident.oe import _pole_max
+
+    data = identification_data("step", 600.0)
+    u = data[["speed", "temp_out"]].to_numpy()[:202]
+    unstable_starts = 0
+    for name in ("temp_in", "power_cond"):
+        y = data[name].to_numpy()[:202]
+        for na, nb, nk in itertools.product(range(1, 5), range(1, 5), range(0, 3)):
+            arx = ArxModel(na, nb, nk).fit(y, u)
+            oe = OutputErrorModel(na, nb, nk).fit(y, u)
+            unstable_starts += _pole_max(arx.a_) >= 1.0
+            assert _pole_max(oe.a_) < 1.0, (name, na, nb, nk)
+            assert np.isfinite(oe.loss_) and np.all(np.isfinite(oe.param_cov_))
+    assert unstable_starts > 0  # the path is exercised
+
+
+def test_predict_rejects_bad_input_with_a_data_error(record):
+    from hvaclab.errors import DataError
+
+    y, u, _ = record
+    oe = OutputErrorModel(2, NB, NK).fit(y, u)
+    with pytest.raises(DataError):
+        oe.predict(3.0, u)

@@ -13,6 +13,7 @@ from hvaclab.control.economic import (
     EconomicSettings,
     PowerModel,
     default_economic_models,
+    economic_models,
     make_economic,
 )
 from hvaclab.errors import ConfigError
@@ -198,3 +199,22 @@ def test_identified_temperature_model_keeps_the_mass_memory(models):
     model_effect = model_t[1][noon] - model_t[0][noon]
     assert plant_effect < -0.3
     assert model_effect == pytest.approx(plant_effect, rel=0.3)
+
+
+@pytest.mark.parametrize("hours", [16, 24])
+def test_short_records_still_give_a_model_that_keeps_comfort(hours):
+    # Below 48 h the identification falls back to ARX with proportionally shorter holds: an
+    # output-error fit of a few transients overfits them (7.4 K h at 16 h when it was used).
+    from hvaclab.control.base import ComfortBand
+    from hvaclab.plant.plant import Plant
+    from hvaclab.weather import tirana_2023_07
+
+    plant = Plant(weather=tirana_2023_07().select(hours=hours))
+    model, power, _ = economic_models(plant)
+    run = run_closed_loop(make_economic(models=(model, power)), plant)
+    ts = run.plant.timeseries
+    band = ComfortBand()
+    temp = ts["temp_in"]
+    outside = (temp - band.upper).clip(lower=0) + (band.lower - temp).clip(lower=0)
+    assert outside.sum() * plant.dt / 3600 < 0.2  # K h
+    assert ts["power_elec"].mean() > 100.0  # it does cool

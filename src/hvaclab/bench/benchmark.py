@@ -22,6 +22,8 @@ STUDY_CONTROLLERS = (
     "mpc-gradient",
 )
 DEFAULT_CONTROLLERS = (*STUDY_CONTROLLERS, "mpc-economic")
+#: Shortest benchmark period: the identification runs need several command levels. [h]
+MIN_HOURS = 6.0
 #: The study's Table 4: mean electrical power [kW], mean indoor temperature [°C], mean
 #: cooling [kW] per controller (seed section 6; its power column looks mis-scaled against its
 #: cooling column, so compare ratios).
@@ -140,6 +142,11 @@ def run_benchmark(
 
     config = config or BenchmarkConfig()
     weather = weather if weather is not None else tirana_2023_07()
+    if weather.duration < MIN_HOURS * 3600.0 - 1e-6:
+        raise ConfigError(
+            f"a benchmark needs at least {MIN_HOURS:g} h of weather (the models are identified "
+            f"on the period); got {weather.duration / 3600.0:g} h"
+        )
     tick = progress or (lambda label: None)
     provider = forecast_provider(forecast, weather, seed=seed)
     plant = Plant(config.house, config.heat_pump, weather, dt=dt)

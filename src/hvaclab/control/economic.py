@@ -369,6 +369,8 @@ class EconomicMPC(Controller):
             "nodes": float(info.get("nodes", 0)) if isinstance(info, dict) else 0.0,
             "predicted": predicted,
             "energy_kwh": energy if np.isfinite(energy) else 0.0,
+            # An upper bound of the plan's discomfort: each block's largest violation times
+            # its length (exact over the one-step blocks).
             "discomfort_kh": float(z[2 * nb :] @ self._block_len * hours) if status >= 1 else 0.0,
         }
         return u
@@ -407,7 +409,11 @@ def default_economic_models(sample_time: float = 600.0, seed: int = 0):
     return economic_models(None, sample_time, seed)
 
 
-def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estimator="oe"):
+#: Shortest identification record for output-error estimation; shorter ones use ARX. [s]
+OE_MIN_RECORD = 48 * 3600.0
+
+
+def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estimator=None):
     """
     Identify the temperature model (inputs command, running flag, outdoor temperature) and
     the power model on a plant, from a multi-level excitation with off periods.
@@ -420,9 +426,12 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
         [s]
     seed : int, default 0
         Seed of the excitation.
-    estimator : {"oe", "arx"}, default "oe"
+    estimator : {"oe", "arx"}, optional
         Output error (the coefficients minimise the simulation error: what a 12 h plan
-        needs) or ARX (the study's method).
+        needs) or ARX (the study's method). Default: output error on records of at least
+        :data:`OE_MIN_RECORD` (48 h), ARX on shorter ones, where the simulation error of a
+        few transients leaves an OE model free to overfit them (16 h of Tirana: test FIT
+        32 % against ARX's 73 %, and 7.4 K h of discomfort in closed loop against 0.0).
 
     Returns
     -------
@@ -440,6 +449,8 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
     # Holds of 1 to 8 h reach the building mass; a short record gets proportionally shorter
     # holds (a sixth and a twenty-fourth of it), so it still holds several levels.
     duration = plant.n_steps * plant.dt
+    if estimator is None:
+        estimator = "oe" if duration >= OE_MIN_RECORD - 1e-6 else "arx"
     max_hold = min(8 * 3600.0, duration / 6)
     data = identification_data(
         "multilevel", sample_time, plant=plant, seed=seed, off_probability=0.4,

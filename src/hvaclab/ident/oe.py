@@ -38,6 +38,8 @@ __all__ = ["OutputErrorModel"]
 
 #: Largest pole modulus accepted for the refined model: a simulation model must be stable.
 _STABLE = 1.0 - 1e-9
+#: Bound on a residual of a diverging trial simulation. [unit of y]
+_RESID_MAX = 1e6
 
 
 class OutputErrorModel(ArxModel):
@@ -53,7 +55,8 @@ class OutputErrorModel(ArxModel):
     loss_ : float
         Mean squared *simulation* error on the estimation samples. [unit of y²]
     param_cov_ : ndarray
-        :math:`\hat\sigma^2 (J^\top J)^{-1}` from the Jacobian of the simulation residuals.
+        :math:`\hat\sigma^2 (J^\top J)^{+}` from the Jacobian of the simulation residuals at
+        the estimate.
     arx_theta_ : ndarray
         The ARX estimate the refinement started from.
     arx_loss_ : float
@@ -83,10 +86,11 @@ class OutputErrorModel(ArxModel):
         self._set_theta(theta)
         n, na = self.n_lags_, len(self.a_)
         need_u = max(k + b for k, b in zip(self.nk_, self.nb_, strict=True)) - 1
-        y_sim = self._simulate(u[n:], y[n - na : n], u[n - need_u : n])
-        resid = y_sim - y[n:]
-        # An unstable trial step diverges; a large finite residual makes the solver reject it.
-        return np.where(np.isfinite(resid), resid, 1e6)
+        with np.errstate(over="ignore", invalid="ignore"):
+            y_sim = self._simulate(u[n:], y[n - na : n], u[n - need_u : n])
+            resid = y_sim - y[n:]
+        # An unstable trial step diverges; a large bounded residual makes the solver reject it.
+        return np.clip(np.nan_to_num(resid, nan=_RESID_MAX), -_RESID_MAX, _RESID_MAX)
 
     def _sim_jacobian(self, theta, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         r"""
@@ -126,8 +130,10 @@ class OutputErrorModel(ArxModel):
         Returns
         -------
         OutputErrorModel
-            ``self``, fitted. If the refinement would leave the model unstable (or does not
-            improve the simulation), the ARX estimate is kept.
+            ``self``, fitted. The refinement starts from the ARX estimate, its unstable poles
+            (if any) reflected into the unit circle; if it would end unstable or worse than its
+            start, the start is kept (so the model is stable whenever ARX's is, and often when
+            it is not).
 
         Raises
         ------
@@ -138,36 +144,42 @@ class OutputErrorModel(ArxModel):
         y = _as_output(y)
         u = _as_inputs(u, None)
         _check_lengths(y, u)
-        theta0 = self.theta_.copy()
-        arx_resid = self._sim_residuals(theta0, y, u)
-        arx_loss = float(arx_resid @ arx_resid) / arx_resid.size
-        # Scale each parameter by its ARX magnitude so the steps are relative.
+        na = len(self.a_)
+        arx_theta = self.theta_.copy()
+        # A simulation model must be stable: an unstable ARX estimate (it happens on poorly
+        # exciting data) starts from its poles reflected into the unit circle, as MATLAB's oe.
+        theta0 = np.r_[_stabilised(arx_theta[:na]), arx_theta[na:]]
+        start_resid = self._sim_residuals(theta0, y, u)
+        start_loss = float(start_resid @ start_resid) / start_resid.size
+        arx_resid = self._sim_residuals(arx_theta, y, u)
+        self.arx_loss_ = float(arx_resid @ arx_resid) / arx_resid.size
+        # Scale each parameter by its starting magnitude so the steps are relative.
         scale = np.maximum(np.abs(theta0), 1e-6)
-        with np.errstate(over="ignore", invalid="ignore"):
-            sol = scipy.optimize.least_squares(
-                self._sim_residuals, theta0, jac=self._sim_jacobian, args=(y, u), method="lm",
-                x_scale=scale, xtol=1e-10, ftol=1e-10, max_nfev=20 * (theta0.size + 1),
-            )  # fmt: skip
+        sol = scipy.optimize.least_squares(
+            self._sim_residuals, theta0, jac=self._sim_jacobian, args=(y, u), method="lm",
+            x_scale=scale, xtol=1e-10, ftol=1e-10, max_nfev=20 * (theta0.size + 1),
+        )  # fmt: skip
         theta, resid = sol.x, sol.fun
         loss = float(resid @ resid) / resid.size
-        na = len(self.a_)
-        pole_max = float(np.max(np.abs(np.roots(np.r_[1.0, theta[:na]])))) if na else 0.0
-        if not np.isfinite(loss) or loss > arx_loss or pole_max >= _STABLE:
-            theta, resid, loss = theta0, arx_resid, arx_loss
+        if not np.isfinite(loss) or loss > start_loss or _pole_max(theta[:na]) >= _STABLE:
+            theta, resid, loss = theta0, start_resid, start_loss
+        if _pole_max(theta[:na]) >= _STABLE:  # nothing stable found: the ARX estimate stays
+            theta = arx_theta
+            resid = self._sim_residuals(theta, y, u)
+            loss = float(resid @ resid) / resid.size
         self._set_theta(theta)
         m, d = resid.size, theta.size
-        self.arx_theta_ = theta0
-        self.arx_loss_ = arx_loss
+        if m <= d:
+            raise DataError(f"{self!r} needs more than {d} samples for its {d} parameters")
+        self.arx_theta_ = arx_theta
         self.n_evaluations_ = int(sol.nfev)
         self.loss_ = loss
         self.n_samples_ = m
-        if m <= d:
-            raise DataError(f"{self!r} needs more than {d} samples for its {d} parameters")
         self.noise_variance_ = float(resid @ resid) / (m - d)
-        jac = np.asarray(sol.jac) if theta is sol.x else None
-        if jac is not None and np.all(np.isfinite(jac)):
-            self.param_cov_ = self.noise_variance_ * np.linalg.pinv(jac.T @ jac)
-            self.param_std_ = np.sqrt(np.clip(np.diag(self.param_cov_), 0.0, None))
+        jac = self._sim_jacobian(theta, y, u)
+        self._set_theta(theta)
+        self.param_cov_ = self.noise_variance_ * np.linalg.pinv(jac.T @ jac)
+        self.param_std_ = np.sqrt(np.clip(np.diag(self.param_cov_), 0.0, None))
         self.fpe_ = metrics.fpe(self.loss_, m, d)
         self.naic_ = metrics.naic(self.loss_, m, d) if self.loss_ > 0 else -np.inf
         return self
@@ -180,5 +192,26 @@ class OutputErrorModel(ArxModel):
 
         See :meth:`ArxModel.predict` for the parameters and the return value.
         """
+        self._check_fitted()
+        y = _as_output(y)
+        u = _as_inputs(u, self.n_inputs_)
         super().predict(y[: self.n_lags_ + 1], u[: self.n_lags_ + 1], horizon)  # checks
         return super().predict(y, u, horizon=None)
+
+
+def _pole_max(f_coefficients: np.ndarray) -> float:
+    """Largest pole modulus of F(q) = 1 + f_1 q^-1 + ... (0 for an FIR model)."""
+    if f_coefficients.size == 0:
+        return 0.0
+    return float(np.max(np.abs(np.roots(np.r_[1.0, f_coefficients]))))
+
+
+def _stabilised(f_coefficients: np.ndarray) -> np.ndarray:
+    """F(q) with every pole outside the unit circle reflected to 1 / conj(pole)."""
+    if _pole_max(f_coefficients) < _STABLE:
+        return f_coefficients.copy()
+    poles = np.roots(np.r_[1.0, f_coefficients])
+    outside = np.abs(poles) >= _STABLE
+    poles[outside] = 1.0 / np.conj(poles[outside])
+    poles = np.where(np.abs(poles) >= _STABLE, poles * 0.99, poles)  # poles on the circle
+    return np.real(np.poly(poles))[1:]

@@ -151,6 +151,11 @@ class HeatPumpParams:
                 f"heat_pump.speed_min ({self.speed_min}) must be below "
                 f"speed_max ({self.speed_max})"
             )
+        if self.command_min >= 1.0:
+            raise ConfigError(
+                f"heat_pump.command_min = {self.command_min} leaves no modulation range: it "
+                "must be below 1 (the command at speed_min)"
+            )
 
     def replace(self, **changes) -> HeatPumpParams:
         """A copy with some fields changed (validated again)."""
