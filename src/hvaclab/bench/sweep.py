@@ -48,6 +48,9 @@ DEFAULT_OUT = Path("results") / "sweep"
 WORKER_TIMEOUT = 60.0
 #: The baseline of the savings table.
 BASELINE = "pi-hysteresis"
+#: Relative run time of a case by controller (48 h, measured: benchmarks/bench_benchmark.py),
+#: for longest-first scheduling; unknown ids count 1.
+RELATIVE_COST = {"mpc-economic": 2.0}
 #: Controllers of the forecast-error table and figure (those that read the forecast).
 FORECAST_CONTROLLERS = ("mpc", "mpc-gradient", "mpc-economic", "pi-variable-setpoint-gradient")
 
@@ -470,6 +473,9 @@ def _run_dask(pending, campaign, commit, scheduler, workers, batch_size) -> str:
                 ident = client.submit(_identify_task, cases[0], tuple(needs), pure=False,
                                       priority=10)  # fmt: skip
             # Cases without identified models do not wait for the identification.
+            # Longest cases first (LPT): the campaign's tail is then short cases, which keeps
+            # both workers busy to the end.
+            cases = sorted(cases, key=lambda c: -RELATIVE_COST.get(c.controller, 1.0))
             for group in ([c for c in cases if not c.models_needed],
                           [c for c in cases if c.models_needed]):  # fmt: skip
                 dep = ident if group and group[0].models_needed else None
