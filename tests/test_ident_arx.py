@@ -315,3 +315,26 @@ def test_bad_horizon_and_short_history(noisy_model):
         model.simulate(u, y_init=y[:1], u_init=u[:3])
     with pytest.raises(DataError, match="fitted with 2"):
         model.simulate(u[:, :1])
+
+
+def test_fit_records_is_one_least_squares_over_separate_experiments(data):
+    y, u = data
+    # Two experiments cut from one record: noise-free, both give the true system exactly,
+    # and no regressor of the second uses a sample of the first.
+    first, second = (y[:400], u[:400]), (y[400:], u[400:])
+    model = ArxModel(2, NB, NK).fit_records([first, second])
+    np.testing.assert_allclose(model.a_, A_TRUE, atol=1e-10)
+    assert model.n_samples_ == (400 - model.n_lags_) * 2
+    # With noise, the merged estimate equals least squares on the stacked regressors.
+    rng = np.random.default_rng(1)
+    noisy = [(yy + rng.normal(0, 0.1, yy.size), uu) for yy, uu in (first, second)]
+    merged = ArxModel(2, NB, NK).fit_records(noisy)
+    from hvaclab.ident.arx import _regressors
+
+    n = merged.n_lags_
+    phi = np.vstack([_regressors(yy, uu, 2, NB, NK, n) for yy, uu in noisy])
+    target = np.concatenate([yy[n:] for yy, _ in noisy])
+    np.testing.assert_allclose(merged.theta_, np.linalg.lstsq(phi, target, rcond=None)[0],
+                               rtol=1e-9)  # fmt: skip
+    with pytest.raises(DataError):
+        ArxModel(2, NB, NK).fit_records([])

@@ -147,3 +147,22 @@ def test_predict_rejects_bad_input_with_a_data_error(record):
     oe = OutputErrorModel(2, NB, NK).fit(y, u)
     with pytest.raises(DataError):
         oe.predict(3.0, u)
+
+
+def test_record_search_scores_on_independent_experiments(record):
+    from hvaclab.ident.search import record_search
+
+    y, u, _ = record
+    train, test = [(y[:700], u[:700]), (y[700:1200], u[700:1200])], [(y[1200:], u[1200:])]
+    structure, table = record_search(train, test, na=[1, 2, 3], nb=[1, 2], nk=[1])
+    assert len(table) == 6 and table["fit_sim_test"].notna().all()
+    # The chosen structure contains the true one (over-parameterised ones tie with it on
+    # noisy data); one pole is clearly too few.
+    assert structure.na >= 2 and structure.nb >= 2
+    fit = table.set_index(["na", "nb"])["fit_sim_test"]
+    assert fit[(2, 2)] > fit.max() - 0.5
+    assert fit[(1, 2)] < fit[(2, 2)] - 2.0
+    # The merged OE estimate from both experiments recovers the system (output noise 0.05).
+    oe = structure.model("oe").fit_records(train)
+    gain = oe.b_[0].sum() / (1.0 + oe.a_.sum())
+    assert gain == pytest.approx(20.0, rel=0.03)

@@ -203,8 +203,8 @@ def test_identified_temperature_model_keeps_the_mass_memory(models):
 
 @pytest.mark.parametrize("hours", [16, 24])
 def test_short_records_still_give_a_model_that_keeps_comfort(hours):
-    # Below 48 h the identification falls back to ARX with proportionally shorter holds: an
-    # output-error fit of a few transients overfits them (7.4 K h at 16 h when it was used).
+    # Short records get proportionally shorter holds, and four experiments: output error on
+    # one 16 h experiment overfitted its few transients (7.4 K h in closed loop).
     from hvaclab.control.base import ComfortBand
     from hvaclab.plant.plant import Plant
     from hvaclab.weather import tirana_2023_07

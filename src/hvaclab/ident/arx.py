@@ -212,28 +212,59 @@ class ArxModel:
             NaN or infinite data, mismatched lengths, a constant input, too few samples for
             the order, or regressors that are linearly dependent.
         """
-        y = _as_output(y)
-        u = _as_inputs(u, None)
-        _check_lengths(y, u)
-        na, nb, nk = self._resolve(u.shape[1])
+        return self.fit_records([(y, u)])
+
+    def fit_records(self, records) -> ArxModel:
+        """
+        Estimate the coefficients from several records (experiments) at once: each record
+        gives its own regressors (no sample of one is a lag of another), and one least-squares
+        problem is solved over all of them (MATLAB's ``merge`` of data sets).
+
+        Parameters
+        ----------
+        records : sequence of (y, u)
+            Each as in :meth:`fit`, with the same number of inputs.
+
+        Returns
+        -------
+        ArxModel
+            ``self``, fitted; ``n_samples_`` counts the usable samples of all records.
+
+        Raises
+        ------
+        ConfigError, DataError
+            As :meth:`fit`; an input constant over *all* records is an error.
+        """
+        if not records:
+            raise DataError("fit_records needs at least one record")
+        data = []
+        for y, u in records:
+            y = _as_output(y)
+            u = _as_inputs(u, None if not data else data[0][1].shape[1])
+            _check_lengths(y, u)
+            data.append((y, u))
+        n_inputs = data[0][1].shape[1]
+        na, nb, nk = self._resolve(n_inputs)
         n_lags = max(na, *(k + b - 1 for k, b in zip(nk, nb, strict=True)))
         d = na + sum(nb)
-        n_total = y.shape[0]
-        m = n_total - n_lags
-        if m <= d:
+        n_total = sum(y.shape[0] for y, _ in data)
+        m = n_total - n_lags * len(data)
+        if m <= d or any(y.shape[0] <= n_lags for y, _ in data):
             raise DataError(
                 f"{self!r} has {d} parameters and needs more than {d} usable samples after "
-                f"the first {n_lags} (at least {n_lags + d + 1} samples); got {n_total}"
+                f"the first {n_lags} of each record (at least {n_lags + d + 1} samples); got "
+                f"{n_total}"
             )
-        for j in range(u.shape[1]):
-            if np.ptp(u[:, j]) == 0.0:
+        for j in range(n_inputs):
+            column = np.concatenate([u[:, j] for _, u in data])
+            if np.ptp(column) == 0.0:
                 raise DataError(
-                    f"input {j} is constant ({u[0, j]:g}) over the estimation data; a constant "
+                    f"input {j} is constant ({column[0]:g}) over the estimation data; a constant "
                     f"input does not excite the system, so its coefficients cannot be identified"
                 )
 
-        phi = _regressors(y, u, na, nb, nk, n_lags)
-        target = y[n_lags:]
+        phi = np.vstack([_regressors(y, u, na, nb, nk, n_lags) for y, u in data])
+        target = np.concatenate([y[n_lags:] for y, _ in data])
         # Scale the columns to unit norm: the QR is then insensitive to the inputs' units (W
         # against a 0..1 command) and the rank test below is relative.
         scale = np.linalg.norm(phi, axis=0)
@@ -261,7 +292,7 @@ class ArxModel:
         residuals = target - phi @ theta
         sse = float(residuals @ residuals)
 
-        self.n_inputs_ = u.shape[1]
+        self.n_inputs_ = n_inputs
         self.nb_ = nb
         self.nk_ = nk
         self.n_lags_ = n_lags

@@ -32,7 +32,7 @@ import scipy.signal
 
 from hvaclab.errors import DataError
 from hvaclab.ident import metrics
-from hvaclab.ident.arx import ArxModel, _as_inputs, _as_output, _check_lengths
+from hvaclab.ident.arx import ArxModel, _as_inputs, _as_output
 
 __all__ = ["OutputErrorModel"]
 
@@ -140,24 +140,46 @@ class OutputErrorModel(ArxModel):
         ConfigError, DataError
             As :meth:`ArxModel.fit`.
         """
-        super().fit(y, u)
-        y = _as_output(y)
-        u = _as_inputs(u, None)
-        _check_lengths(y, u)
+        return self.fit_records([(y, u)])
+
+    def fit_records(self, records) -> OutputErrorModel:
+        """
+        :meth:`fit` over several records (experiments): the ARX start from all of them
+        (:meth:`ArxModel.fit_records`), then the summed simulation error of every record,
+        each simulated from its own first samples.
+
+        Parameters
+        ----------
+        records : sequence of (y, u)
+
+        Returns
+        -------
+        OutputErrorModel
+            ``self``, fitted.
+        """
+        ArxModel.fit_records(self, records)
+        data = [(_as_output(y), _as_inputs(u, self.n_inputs_)) for y, u in records]
         na = len(self.a_)
         arx_theta = self.theta_.copy()
+
+        def residuals(theta):
+            return np.concatenate([self._sim_residuals(theta, y, u) for y, u in data])
+
+        def jacobian(theta):
+            return np.vstack([self._sim_jacobian(theta, y, u) for y, u in data])
+
         # A simulation model must be stable: an unstable ARX estimate (it happens on poorly
         # exciting data) starts from its poles reflected into the unit circle, as MATLAB's oe.
         theta0 = np.r_[_stabilised(arx_theta[:na]), arx_theta[na:]]
-        start_resid = self._sim_residuals(theta0, y, u)
+        start_resid = residuals(theta0)
         start_loss = float(start_resid @ start_resid) / start_resid.size
-        arx_resid = self._sim_residuals(arx_theta, y, u)
+        arx_resid = residuals(arx_theta)
         self.arx_loss_ = float(arx_resid @ arx_resid) / arx_resid.size
         # Scale each parameter by its starting magnitude so the steps are relative.
         scale = np.maximum(np.abs(theta0), 1e-6)
         sol = scipy.optimize.least_squares(
-            self._sim_residuals, theta0, jac=self._sim_jacobian, args=(y, u), method="lm",
-            x_scale=scale, xtol=1e-10, ftol=1e-10, max_nfev=20 * (theta0.size + 1),
+            residuals, theta0, jac=jacobian, method="lm", x_scale=scale, xtol=1e-10,
+            ftol=1e-10, max_nfev=20 * (theta0.size + 1),
         )  # fmt: skip
         theta, resid = sol.x, sol.fun
         loss = float(resid @ resid) / resid.size
@@ -165,19 +187,18 @@ class OutputErrorModel(ArxModel):
             theta, resid, loss = theta0, start_resid, start_loss
         if _pole_max(theta[:na]) >= _STABLE:  # nothing stable found: the ARX estimate stays
             theta = arx_theta
-            resid = self._sim_residuals(theta, y, u)
+            resid = residuals(theta)
             loss = float(resid @ resid) / resid.size
-        self._set_theta(theta)
         m, d = resid.size, theta.size
         if m <= d:
             raise DataError(f"{self!r} needs more than {d} samples for its {d} parameters")
+        jac = jacobian(theta)
+        self._set_theta(theta)
         self.arx_theta_ = arx_theta
         self.n_evaluations_ = int(sol.nfev)
         self.loss_ = loss
         self.n_samples_ = m
         self.noise_variance_ = float(resid @ resid) / (m - d)
-        jac = self._sim_jacobian(theta, y, u)
-        self._set_theta(theta)
         self.param_cov_ = self.noise_variance_ * np.linalg.pinv(jac.T @ jac)
         self.param_std_ = np.sqrt(np.clip(np.diag(self.param_cov_), 0.0, None))
         self.fpe_ = metrics.fpe(self.loss_, m, d)

@@ -34,7 +34,14 @@ from hvaclab.errors import ConfigError, DataError
 from hvaclab.ident import metrics
 from hvaclab.ident.arx import ArxModel, _as_inputs, _as_output
 
-__all__ = ["TABLE_COLUMNS", "ArxStructure", "order_search", "select_structure", "summary_table"]
+__all__ = [
+    "TABLE_COLUMNS",
+    "ArxStructure",
+    "order_search",
+    "record_search",
+    "select_structure",
+    "summary_table",
+]
 
 #: Columns of :func:`order_search`'s table, in order; then ``n_samples`` and one
 #: ``nk_<input name>`` column per input.
@@ -281,6 +288,78 @@ def order_search(
     table[int_columns] = table[int_columns].astype(int)
     table.attrs.update(input_names=names, n_train=n_train, n_test=n_test, estimator=estimator)
     return table
+
+
+def record_search(
+    train_records,
+    test_records,
+    *,
+    na: Iterable[int] = range(1, 5),
+    nb: Iterable[int] = range(1, 5),
+    nk: Iterable[int] = range(0, 2),
+    estimator: str = "oe",
+) -> tuple[ArxStructure, pd.DataFrame]:
+    """
+    Choose one output's structure with separate experiments: estimate on some records,
+    score by simulation FIT on others (cross-validation on independent data, where
+    :func:`order_search` splits one record in time).
+
+    Parameters
+    ----------
+    train_records, test_records : sequence of (y, u)
+        Estimation and validation experiments (each ``y`` shape (N,), ``u`` (N, n_inputs)).
+    na, nb, nk : iterable of int
+        The grid, as in :func:`order_search` (one ``nb`` and ``nk`` for every input).
+    estimator : {"oe", "arx"}, default "oe"
+
+    Returns
+    -------
+    structure : ArxStructure
+        The structure with the best mean simulation FIT over the test records (ties: fewer
+        parameters).
+    table : pandas.DataFrame
+        One row per structure: ``na``, ``nb``, ``nk``, ``n_params``, ``loss`` (on the
+        estimation records), ``fit_sim_test`` (mean over the test records, each simulated
+        from its first samples); NaN where the structure cannot be estimated.
+
+    Raises
+    ------
+    DataError
+        No structure could be estimated.
+    """
+    if estimator not in ESTIMATORS:
+        raise ConfigError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
+    if not train_records or not test_records:
+        raise ConfigError("record_search needs at least one estimation and one test record")
+    n_inputs = _as_inputs(train_records[0][1], None).shape[1]
+    rows, structures = [], {}
+    for a, b, k in itertools.product(
+        _orders(na, "na", 0), _orders(nb, "nb", 1), _orders(nk, "nk", 0)
+    ):
+        s = ArxStructure(a, b, k, (k,) * n_inputs)
+        row = {"na": a, "nb": b, "nk": k, "n_params": s.n_params}
+        try:
+            model = s.model(estimator).fit_records(train_records)
+        except DataError:
+            row.update(loss=np.nan, fit_sim_test=np.nan)
+        else:
+            fits = []
+            for y, u in test_records:
+                y = _as_output(y)
+                n = model.n_lags_
+                fits.append(metrics.fit_percent(y[n:], model.predict(y, u, horizon=None)[n:]))
+            row.update(loss=model.loss_, fit_sim_test=float(np.mean(fits)))
+        rows.append(row)
+        structures[(a, b, k)] = s
+    table = pd.DataFrame(rows)
+    valid = table.dropna(subset=["fit_sim_test"])
+    if valid.empty:
+        raise DataError("no structure could be estimated on these records")
+    best = valid.sort_values(["fit_sim_test", "n_params"], ascending=[False, True]).iloc[0]
+    key = (int(best["na"]), int(best["nb"]), int(best["nk"]))
+    table.attrs.update(estimator=estimator, n_train_records=len(train_records),
+                       n_test_records=len(test_records))  # fmt: skip
+    return structures[key], table
 
 
 def _input_names(table: pd.DataFrame) -> tuple[str, ...]:
