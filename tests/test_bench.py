@@ -100,7 +100,7 @@ def test_the_study_headline_on_our_plant(default_run):
     assert k["mpc-gradient"]["energy_elec"] < k["pi-hysteresis"]["energy_elec"]
     assert k["pi-hysteresis"]["energy_elec"] < k["on-off"]["energy_elec"]
     assert k["mpc-economic"]["discomfort"] < k["mpc-gradient"]["discomfort"]
-    # The target for hvaclab's own controller (met by 0.1 %: docs/controllers.md). A
+    # The target for hvaclab's own controller (met by 0.3 %: docs/controllers.md). A
     # change that breaks it must be looked at and reported, not the assertion relaxed.
     assert k["mpc-economic"]["energy_elec"] <= k["mpc-gradient"]["energy_elec"]
 

@@ -23,9 +23,10 @@ one-step blocks at the start of the plan).
 The temperature model has the study's form (one MISO model with the ARX structure, converted to
 state space) but the running flag :math:`\delta` as an input beside the command: a compressor
 at minimum speed cools far more than a linear model through 0.23 and 0 would say, and the flag
-carries that step. It is estimated by output error (:mod:`hvaclab.ident.oe`) on multi-level
-random commands held 1 to 8 h with off periods, so that its slow mode (the building mass)
-holds over the 12 h horizon; the power model is fitted to interval-mean powers.
+carries that step. It is estimated by output error (:mod:`hvaclab.ident.oe`) on four
+experiments of multi-level random commands held 1 to 8 h with off periods, so that its slow
+mode (the building mass) holds over the 12 h horizon; the power model is fitted to
+interval-mean powers.
 """
 
 from __future__ import annotations
