@@ -338,3 +338,14 @@ def test_fit_records_is_one_least_squares_over_separate_experiments(data):
                                rtol=1e-9)  # fmt: skip
     with pytest.raises(DataError):
         ArxModel(2, NB, NK).fit_records([])
+
+
+def test_fit_records_names_the_record_at_fault(data):
+    y, u = data
+    with pytest.raises(DataError, match="record 1 has 1 input"):
+        ArxModel(2, NB, NK).fit_records([(y, u), (y, u[:, 0])])
+    with pytest.raises(DataError, match="record 1 has 3"):
+        ArxModel(2, NB, NK).fit_records([(y, u), (y[:3], u[:3])])
+    # A generator of records works like a list.
+    model = ArxModel(2, NB, NK).fit_records(r for r in [(y[:400], u[:400]), (y[400:], u[400:])])
+    np.testing.assert_allclose(model.a_, A_TRUE, atol=1e-10)

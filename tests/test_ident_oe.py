@@ -163,6 +163,6 @@ def test_record_search_scores_on_independent_experiments(record):
     assert fit[(2, 2)] > fit.max() - 0.5
     assert fit[(1, 2)] < fit[(2, 2)] - 2.0
     # The merged OE estimate from both experiments recovers the system (output noise 0.05).
-    oe = structure.model("oe").fit_records(train)
+    oe = structure.model("oe").fit_records(iter(train))  # any iterable of records
     gain = oe.b_[0].sum() / (1.0 + oe.a_.sum())
     assert gain == pytest.approx(20.0, rel=0.03)

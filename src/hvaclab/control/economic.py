@@ -418,11 +418,12 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
     """
     Identify the temperature model (inputs command, running flag, outdoor temperature) and
     the power model on a plant, from :data:`N_EXPERIMENTS` multi-level excitations with off
-    periods (seeds ``seed`` onwards), each over the plant's weather period: the structure is
+    periods (excitation seeds ``N_EXPERIMENTS * seed`` onwards, so seeds give disjoint sets),
+    each over the plant's weather period: the structure is
     chosen by its simulation FIT on the last experiment when estimated on the others, then
     estimated on all. One 48 h experiment leaves the slow dynamics to chance: over ten
     seeds the closed-loop energy ranged 38.35-44.67 kWh; over four experiments,
-    38.24-38.60 kWh.
+    38.30-38.60 kWh (ten disjoint sets of four).
 
     Parameters
     ----------
@@ -457,7 +458,8 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
     records, powers = [], []
     for k in range(N_EXPERIMENTS):
         data = identification_data(
-            "multilevel", sample_time, plant=plant, seed=seed + k, off_probability=0.4,
+            "multilevel", sample_time, plant=plant, seed=seed * N_EXPERIMENTS + k,
+            off_probability=0.4,
             power_average=True, **holds,
         )  # fmt: skip
         u = data["speed"].to_numpy()

@@ -235,12 +235,19 @@ class ArxModel:
         ConfigError, DataError
             As :meth:`fit`; an input constant over *all* records is an error.
         """
+        records = list(records)
         if not records:
             raise DataError("fit_records needs at least one record")
         data = []
-        for y, u in records:
-            y = _as_output(y)
-            u = _as_inputs(u, None if not data else data[0][1].shape[1])
+        for index, (y, u) in enumerate(records):
+            label = f"record {index}: " if len(records) > 1 else ""
+            y = _as_output(y, f"{label}y")
+            u = _as_inputs(u, None, f"{label}u")
+            if data and u.shape[1] != data[0][1].shape[1]:
+                raise DataError(
+                    f"record {index} has {u.shape[1]} input column(s), record 0 has "
+                    f"{data[0][1].shape[1]}"
+                )
             _check_lengths(y, u)
             data.append((y, u))
         n_inputs = data[0][1].shape[1]
@@ -249,11 +256,16 @@ class ArxModel:
         d = na + sum(nb)
         n_total = sum(y.shape[0] for y, _ in data)
         m = n_total - n_lags * len(data)
-        if m <= d or any(y.shape[0] <= n_lags for y, _ in data):
+        short = [i for i, (y, _) in enumerate(data) if y.shape[0] <= n_lags]
+        if short and len(data) > 1:
+            raise DataError(
+                f"{self!r} needs more than {n_lags} samples in every record; record {short[0]} "
+                f"has {data[short[0]][0].shape[0]}"
+            )
+        if m <= d or short:
             raise DataError(
                 f"{self!r} has {d} parameters and needs more than {d} usable samples after "
-                f"the first {n_lags} of each record (at least {n_lags + d + 1} samples); got "
-                f"{n_total}"
+                f"the first {n_lags} (at least {n_lags + d + 1} samples); got {n_total}"
             )
         for j in range(n_inputs):
             column = np.concatenate([u[:, j] for _, u in data])

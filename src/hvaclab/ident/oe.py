@@ -58,7 +58,7 @@ class OutputErrorModel(ArxModel):
         :math:`\hat\sigma^2 (J^\top J)^{+}` from the Jacobian of the simulation residuals at
         the estimate.
     arx_theta_ : ndarray
-        The ARX estimate the refinement started from.
+        The ARX estimate (the refinement starts from it, unstable poles reflected).
     arx_loss_ : float
         Mean squared simulation error of that ARX estimate. [unit of y²]
     n_evaluations_ : int
@@ -157,6 +157,7 @@ class OutputErrorModel(ArxModel):
         OutputErrorModel
             ``self``, fitted.
         """
+        records = list(records)
         ArxModel.fit_records(self, records)
         data = [(_as_output(y), _as_inputs(u, self.n_inputs_)) for y, u in records]
         na = len(self.a_)

@@ -347,6 +347,9 @@ def record_search(
             for y, u in test_records:
                 y = _as_output(y)
                 n = model.n_lags_
+                if y.shape[0] <= n:  # too short to test this structure on
+                    fits.append(np.nan)
+                    continue
                 fits.append(metrics.fit_percent(y[n:], model.predict(y, u, horizon=None)[n:]))
             row.update(loss=model.loss_, fit_sim_test=float(np.mean(fits)))
         rows.append(row)
