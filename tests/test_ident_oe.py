@@ -162,6 +162,12 @@ def test_record_search_scores_on_independent_experiments(record):
     fit = table.set_index(["na", "nb"])["fit_sim_test"]
     assert fit[(2, 2)] > fit.max() - 0.5
     assert fit[(1, 2)] < fit[(2, 2)] - 2.0
+    # A parsimony margin takes the smallest structure within it of the best FIT.
+    small, _ = record_search(train, test, na=[1, 2, 3], nb=[1, 2], nk=[1], fit_tolerance=0.5)
+    assert small.n_params <= structure.n_params
+    assert fit[(small.na, small.nb)] >= fit.max() - 0.5
+    tiny, _ = record_search(train, test, na=[1, 2, 3], nb=[1, 2], nk=[1], fit_tolerance=1e3)
+    assert (tiny.na, tiny.nb) == (1, 1)
     # The merged OE estimate from both experiments recovers the system (output noise 0.05).
     oe = structure.model("oe").fit_records(iter(train))  # any iterable of records
     gain = oe.b_[0].sum() / (1.0 + oe.a_.sum())

@@ -298,6 +298,7 @@ def record_search(
     nb: Iterable[int] = range(1, 5),
     nk: Iterable[int] = range(0, 2),
     estimator: str = "oe",
+    fit_tolerance: float = 0.0,
 ) -> tuple[ArxStructure, pd.DataFrame]:
     """
     Choose one output's structure with separate experiments: estimate on some records,
@@ -311,12 +312,15 @@ def record_search(
     na, nb, nk : iterable of int
         The grid, as in :func:`order_search` (one ``nb`` and ``nk`` for every input).
     estimator : {"oe", "arx"}, default "oe"
+    fit_tolerance : float, default 0.0
+        Parsimony margin: the structure with the fewest parameters among those whose FIT is
+        within ``fit_tolerance`` of the best (ties: the better FIT). [%]
 
     Returns
     -------
     structure : ArxStructure
-        The structure with the best mean simulation FIT over the test records (ties: fewer
-        parameters).
+        The structure with the best mean simulation FIT over the test records, or the
+        smallest one within ``fit_tolerance`` of it.
     table : pandas.DataFrame
         One row per structure: ``na``, ``nb``, ``nk``, ``n_params``, ``loss`` (on the
         estimation records), ``fit_sim_test`` (mean over the test records, each simulated
@@ -358,7 +362,8 @@ def record_search(
     valid = table.dropna(subset=["fit_sim_test"])
     if valid.empty:
         raise DataError("no structure could be estimated on these records")
-    best = valid.sort_values(["fit_sim_test", "n_params"], ascending=[False, True]).iloc[0]
+    near = valid[valid["fit_sim_test"] >= valid["fit_sim_test"].max() - fit_tolerance]
+    best = near.sort_values(["n_params", "fit_sim_test"], ascending=[True, False]).iloc[0]
     key = (int(best["na"]), int(best["nb"]), int(best["nk"]))
     table.attrs.update(estimator=estimator, n_train_records=len(train_records),
                        n_test_records=len(test_records))  # fmt: skip
