@@ -61,9 +61,7 @@ def _build(cls, values: dict, section: str, path: Path):
         )
     try:
         return cls(**values)
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: [{section}] {exc}") from None
-    except TypeError as exc:
+    except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{path}: [{section}] {exc}") from None
 
 

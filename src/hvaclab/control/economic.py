@@ -475,9 +475,7 @@ def economic_models(plant=None, sample_time: float = 600.0, seed: int = 0, estim
         {"temp_in": fitted}, sample_time, manipulated=(0, 1), disturbances=(2,),
         input_names=ECONOMIC_INPUTS, units={"on": "-"},
     )  # fmt: skip
-    row = table[(table["na"] == structure.na) & (table["nb"] == structure.nb)
-                & (table["nk"] == structure.nk)]  # fmt: skip
-    fit = float(row["fit_sim_test"].iloc[0])
+    fit = table.attrs["fit_sim_test"]
     u, temp_out, power_elec = (np.concatenate(column) for column in zip(*powers, strict=True))
     power = PowerModel.fit(u, temp_out, power_elec)
     return model, power, fit

@@ -235,21 +235,10 @@ class ArxModel:
         ConfigError, DataError
             As :meth:`fit`; an input constant over *all* records is an error.
         """
-        records = list(records)
-        if not records:
-            raise DataError("fit_records needs at least one record")
-        data = []
-        for index, (y, u) in enumerate(records):
-            label = f"record {index}: " if len(records) > 1 else ""
-            y = _as_output(y, f"{label}y")
-            u = _as_inputs(u, None, f"{label}u")
-            if data and u.shape[1] != data[0][1].shape[1]:
-                raise DataError(
-                    f"record {index} has {u.shape[1]} input column(s), record 0 has "
-                    f"{data[0][1].shape[1]}"
-                )
-            _check_lengths(y, u)
-            data.append((y, u))
+        return self._fit_arrays(_as_records(records))
+
+    def _fit_arrays(self, data: list[tuple[np.ndarray, np.ndarray]]) -> ArxModel:
+        """:meth:`fit_records` on records already checked by :func:`_as_records`."""
         n_inputs = data[0][1].shape[1]
         na, nb, nk = self._resolve(n_inputs)
         n_lags = max(na, *(k + b - 1 for k, b in zip(nk, nb, strict=True)))
@@ -440,16 +429,7 @@ class ArxModel:
         n, n_total = self.n_lags_, y.shape[0]
         if n_total < n:
             raise DataError(f"{self!r} needs at least {n} samples of initial conditions")
-        if horizon is None or (isinstance(horizon, float) and math.isinf(horizon)):
-            k = math.inf
-        else:
-            try:
-                ok = not isinstance(horizon, bool) and float(horizon).is_integer() and horizon >= 1
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                raise ConfigError(f"horizon must be an integer >= 1, None or inf, not {horizon!r}")
-            k = int(horizon)
+        k = _horizon(horizon)
 
         y_hat = y.copy()
         if n_total == n:
@@ -504,6 +484,39 @@ class ArxModel:
         y_hat = self.predict(y, u, horizon=horizon)
         y = _as_output(y)
         return metrics.fit_percent(y[self.n_lags_ :], y_hat[self.n_lags_ :])
+
+
+def _horizon(horizon) -> float | int:
+    """A prediction horizon as an int >= 1, or ``math.inf`` for ``None`` / ``inf``."""
+    if horizon is None or (isinstance(horizon, float) and math.isinf(horizon)):
+        return math.inf
+    try:
+        ok = not isinstance(horizon, bool) and float(horizon).is_integer() and horizon >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ConfigError(f"horizon must be an integer >= 1, None or inf, not {horizon!r}")
+    return int(horizon)
+
+
+def _as_records(records) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Validated ``(y, u)`` records with the same number of inputs, as float arrays."""
+    records = list(records)
+    if not records:
+        raise DataError("fit_records needs at least one record")
+    data = []
+    for index, (y, u) in enumerate(records):
+        label = f"record {index}: " if len(records) > 1 else ""
+        y = _as_output(y, f"{label}y")
+        u = _as_inputs(u, None, f"{label}u")
+        if data and u.shape[1] != data[0][1].shape[1]:
+            raise DataError(
+                f"record {index} has {u.shape[1]} input column(s), record 0 has "
+                f"{data[0][1].shape[1]}"
+            )
+        _check_lengths(y, u)
+        data.append((y, u))
+    return data
 
 
 def _regressors(y, u, na, nb, nk, n_lags) -> np.ndarray:

@@ -32,7 +32,7 @@ import scipy.signal
 
 from hvaclab.errors import DataError
 from hvaclab.ident import metrics
-from hvaclab.ident.arx import ArxModel, _as_inputs, _as_output
+from hvaclab.ident.arx import ArxModel, _as_records, _horizon
 
 __all__ = ["OutputErrorModel"]
 
@@ -92,7 +92,7 @@ class OutputErrorModel(ArxModel):
         # An unstable trial step diverges; a large bounded residual makes the solver reject it.
         return np.clip(np.nan_to_num(resid, nan=_RESID_MAX), -_RESID_MAX, _RESID_MAX)
 
-    def _sim_jacobian(self, theta, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def _sim_jacobian(self, theta, y: np.ndarray, u: np.ndarray, resid=None) -> np.ndarray:
         r"""
         Exact Jacobian of :meth:`_sim_residuals`: with the initial conditions fixed,
         :math:`F(q)\,\partial\hat y/\partial f_i = -q^{-i}\hat y` and
@@ -101,8 +101,10 @@ class OutputErrorModel(ArxModel):
         """
         n, na = self.n_lags_, len(self.a_)
         n_total = y.shape[0]
+        if resid is None:  # else: the simulation residuals at theta, already set on self
+            resid = self._sim_residuals(theta, y, u)
         y_full = y.copy()
-        y_full[n:] = self._sim_residuals(theta, y, u) + y[n:]
+        y_full[n:] = resid + y[n:]
         drive = np.empty((n_total - n, theta.size))
         for i in range(1, na + 1):
             drive[:, i - 1] = -y_full[n - i : n_total - i]
@@ -157,17 +159,23 @@ class OutputErrorModel(ArxModel):
         OutputErrorModel
             ``self``, fitted.
         """
-        records = list(records)
-        ArxModel.fit_records(self, records)
-        data = [(_as_output(y), _as_inputs(u, self.n_inputs_)) for y, u in records]
+        data = _as_records(records)
+        self._fit_arrays(data)  # the ARX estimate
         na = len(self.a_)
         arx_theta = self.theta_.copy()
+        last = {}  # the solver asks for the Jacobian where it has just simulated
 
         def residuals(theta):
-            return np.concatenate([self._sim_residuals(theta, y, u) for y, u in data])
+            last["theta"] = theta.copy()
+            last["resid"] = [self._sim_residuals(theta, y, u) for y, u in data]
+            return np.concatenate(last["resid"])
 
         def jacobian(theta):
-            return np.vstack([self._sim_jacobian(theta, y, u) for y, u in data])
+            if not np.array_equal(last.get("theta"), theta):
+                residuals(theta)
+            self._set_theta(theta)
+            pairs = zip(data, last["resid"], strict=True)
+            return np.vstack([self._sim_jacobian(theta, y, u, r) for (y, u), r in pairs])
 
         # A simulation model must be stable: an unstable ARX estimate (it happens on poorly
         # exciting data) starts from its poles reflected into the unit circle, as MATLAB's oe.
@@ -214,10 +222,7 @@ class OutputErrorModel(ArxModel):
 
         See :meth:`ArxModel.predict` for the parameters and the return value.
         """
-        self._check_fitted()
-        y = _as_output(y)
-        u = _as_inputs(u, self.n_inputs_)
-        super().predict(y[: self.n_lags_ + 1], u[: self.n_lags_ + 1], horizon)  # checks
+        _horizon(horizon)  # checked, then ignored
         return super().predict(y, u, horizon=None)
 
 

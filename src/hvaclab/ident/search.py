@@ -324,7 +324,8 @@ def record_search(
     table : pandas.DataFrame
         One row per structure: ``na``, ``nb``, ``nk``, ``n_params``, ``loss`` (on the
         estimation records), ``fit_sim_test`` (mean over the test records, each simulated
-        from its first samples); NaN where the structure cannot be estimated.
+        from its first samples); NaN where the structure cannot be estimated. ``attrs``
+        holds ``fit_sim_test`` of the chosen structure.
 
     Raises
     ------
@@ -366,7 +367,8 @@ def record_search(
     best = near.sort_values(["n_params", "fit_sim_test"], ascending=[True, False]).iloc[0]
     key = (int(best["na"]), int(best["nb"]), int(best["nk"]))
     table.attrs.update(estimator=estimator, n_train_records=len(train_records),
-                       n_test_records=len(test_records))  # fmt: skip
+                       n_test_records=len(test_records),
+                       fit_sim_test=float(best["fit_sim_test"]))  # fmt: skip
     return structures[key], table
 
 
