@@ -12,15 +12,38 @@ from hvaclab.units import SECONDS_PER_HOUR
 #: Seconds in an hour (the time axes are in hours).
 
 
-def _new_axes(rows: int, cols: int, figsize, **kwargs):
-    """A new figure's axes, on the non-interactive backend (figures are written to files)."""
+def _new_axes(rows: int, cols: int, figsize, margins=None, **kwargs):
+    """
+    A new figure's axes, on the non-interactive backend (figures are written to files).
+
+    ``margins`` (left, right, bottom, top, gap between axes; inches) fixes the layout: for
+    figures whose labels are known, it is a third of the cost of drawing the figure that
+    matplotlib's constrained layout (used otherwise) takes to measure every label first.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    _, axes = plt.subplots(rows, cols, figsize=figsize, constrained_layout=True, **kwargs)
+    if margins is None:
+        _, axes = plt.subplots(rows, cols, figsize=figsize, constrained_layout=True, **kwargs)
+        return np.atleast_1d(axes)
+    fig, axes = plt.subplots(rows, cols, figsize=figsize, **kwargs)
+    left, right, bottom, top, gap = margins
+    width, height = figsize
+    inner_h = (height - bottom - top - gap * (rows - 1)) / rows
+    inner_w = (width - left - right - gap * (cols - 1)) / cols
+    fig.subplots_adjust(
+        left=left / width, right=1 - right / width, bottom=bottom / height, top=1 - top / height,
+        hspace=gap / inner_h, wspace=gap / inner_w,
+    )  # fmt: skip
     return np.atleast_1d(axes)
+
+
+#: Margins of a stack of time axes (:func:`plot_plant_run`, :func:`plot_weather`): y labels
+#: and tick labels on the left, a title on top, the date axis with its offset line and label
+#: below. [in]
+_TIME_MARGINS = (0.8, 0.15, 0.7, 0.3, 0.22)
 
 
 def clock(seconds, start) -> np.ndarray:
@@ -58,10 +81,10 @@ def clock_axis(ax, start) -> None:
     ax.set_xlabel(f"local time ({zone})")
 
 
-def _axes(ax, n: int, height: float = 2.4):
+def _axes(ax, n: int, height: float = 2.4, margins=None):
     if ax is not None:
         return np.atleast_1d(ax)
-    return _new_axes(n, 1, (9, height * n), sharex=True)
+    return _new_axes(n, 1, (9, height * n), margins=margins, sharex=True)
 
 
 def plot_plant_run(result, ax=None, band=None, title=None):
@@ -83,7 +106,7 @@ def plot_plant_run(result, ax=None, band=None, title=None):
     -------
     ndarray of Axes
     """
-    axes = _axes(ax, 3)
+    axes = _axes(ax, 3, margins=_TIME_MARGINS)
     ts = result.timeseries
     start = getattr(result, "start", None)
     hours = clock(ts.index.to_numpy(), start)
@@ -352,7 +375,8 @@ def plot_weather(weather, ax=None):
     Axes
     """
     if ax is None:
-        ax = _new_axes(1, 1, (9, 3.2))[0]
+        left, _, bottom, top, gap = _TIME_MARGINS
+        ax = _new_axes(1, 1, (9, 3.2), margins=(left, 0.85, bottom, top, gap))[0]
     data = weather.data
     start = data.index[0]
     hours = clock((data.index - start).total_seconds(), start)
