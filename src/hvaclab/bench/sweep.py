@@ -484,7 +484,9 @@ def local_cluster(n_workers: int):
     to the system). Setting that variable also switches off glibc's adaptive mmap threshold,
     so every array of a 48 h run (17 280 floats, 138 kB) is mmap-ed, page-faulted and unmapped
     again: a closed-loop run measured 10 % slower than in a plain process. The workers here
-    start without it (BLAS stays single-threaded).
+    start without it (BLAS stays single-threaded). Their statistical profiler, which reads
+    every thread's stack each 10 ms for the dashboard (not started here), is off: a campaign
+    ran 10-20 % faster without it.
     """
     import logging
 
@@ -493,7 +495,9 @@ def local_cluster(n_workers: int):
 
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
     environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+    settings = {"distributed.nanny.pre-spawn-environ": environ,
+                "distributed.worker.profile.enabled": False}  # fmt: skip
+    with dask.config.set(settings):
         return distributed.LocalCluster(
             n_workers=n_workers, threads_per_worker=1, processes=True,
             dashboard_address=None, silence_logs=logging.ERROR,
