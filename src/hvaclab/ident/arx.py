@@ -19,7 +19,8 @@ Estimation minimises the one-step prediction errors on the samples where every r
 exists (from sample ``n`` on), with a QR factorisation of the column-scaled regressor matrix
 (never the normal equations, whose condition number is the square of the regressors').
 
-Prediction and simulation are vectorised with :func:`scipy.signal.lfilter`; the k-step
+Prediction and simulation are vectorised (:func:`hvaclab.ident.filters.all_pole`, equal to
+:func:`scipy.signal.lfilter`'s all-pole filter); the k-step
 predictor uses the exact filters :math:`\hat y(t|t-k) = F_k B u(t) + (1 - F_k A) y(t)` with
 :math:`F_k` the first ``k`` terms of the impulse response of :math:`1/A` (Ljung 1999, 3.2).
 
@@ -38,10 +39,10 @@ from collections.abc import Sequence
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from hvaclab.errors import ConfigError, DataError, HvaclabError
 from hvaclab.ident import metrics
+from hvaclab.ident.filters import all_pole
 from hvaclab.model.statespace import as_inputs as _as_inputs
 from hvaclab.model.statespace import check_finite as _check_finite
 
@@ -386,7 +387,7 @@ class ArxModel:
         # zi[m] = -sum_{i=m+1}^{na} a_i y(-(i-m)), y(-1) being the newest past sample.
         zi = np.array([-(a_poly[m + 1 :] @ y_past[na - 1 - np.arange(na - m)]) for m in range(na)])
         with np.errstate(over="ignore", invalid="ignore"):
-            return scipy.signal.lfilter([1.0], a_poly, w, zi=zi)[0]
+            return all_pole(a_poly, w, zi)
 
     def predict(self, y, u, horizon: int | float | None = 1) -> np.ndarray:
         r"""
@@ -446,7 +447,7 @@ class ArxModel:
             # One step: the regressors times theta, the difference equation itself.
             y_hat[n:] = _regressors(y, u, na, self.nb_, self.nk_, n) @ self.theta_
             return y_hat
-        f_k = scipy.signal.lfilter([1.0], self.a_poly_, np.eye(1, int(k))[0])
+        f_k = all_pole(self.a_poly_, np.eye(1, int(k))[0])
         fir = np.zeros(n_total)
         for b_poly, column in zip(self.b_poly_, u.T, strict=True):
             fir += np.convolve(column, np.convolve(f_k, b_poly))[:n_total]

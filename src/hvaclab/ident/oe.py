@@ -28,11 +28,11 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.optimize
-import scipy.signal
 
 from hvaclab.errors import DataError
 from hvaclab.ident import metrics
 from hvaclab.ident.arx import ArxModel, _as_records, _horizon
+from hvaclab.ident.filters import all_pole
 
 __all__ = ["OutputErrorModel"]
 
@@ -97,7 +97,7 @@ class OutputErrorModel(ArxModel):
         Exact Jacobian of :meth:`_sim_residuals`: with the initial conditions fixed,
         :math:`F(q)\,\partial\hat y/\partial f_i = -q^{-i}\hat y` and
         :math:`F(q)\,\partial\hat y/\partial b_{j,i} = q^{-n_{k,j}-i+1} u_j`, all columns
-        filtered by :math:`1/F(q)` in one ``lfilter`` call.
+        filtered by :math:`1/F(q)` in one call (:func:`~hvaclab.ident.filters.all_pole`).
         """
         n, na = self.n_lags_, len(self.a_)
         n_total = y.shape[0]
@@ -115,7 +115,7 @@ class OutputErrorModel(ArxModel):
                 drive[:, col] = u[n - lag : n_total - lag, j]
                 col += 1
         with np.errstate(over="ignore", invalid="ignore"):
-            jac = scipy.signal.lfilter([1.0], self.a_poly_, drive, axis=0)
+            jac = all_pole(self.a_poly_, drive)
         return np.where(np.isfinite(jac), jac, 0.0)
 
     def fit(self, y, u) -> OutputErrorModel:
