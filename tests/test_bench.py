@@ -269,3 +269,30 @@ def test_runs_in_parallel_give_the_serial_results():
             assert b[key] == pytest.approx(a[key], rel=1e-12, abs=1e-12, nan_ok=True), key
         ta, tb = serial.runs[cid].plant.timeseries, forked.runs[cid].plant.timeseries
         assert ta.equals(tb)
+
+
+def test_files_started_during_the_run_equal_those_written_after(tmp_path):
+    """EarlyFiles (each controller's figure and series drawn while the next one runs, as
+    ``hvaclab benchmark`` does) writes the files write_benchmark alone writes, byte for byte."""
+    from hvaclab.bench.benchmark import run_benchmark
+    from hvaclab.io import OutputFolder
+    from hvaclab.parallel import Background
+    from hvaclab.report.files import EarlyFiles, start_figure_worker, write_benchmark
+    from hvaclab.weather import tirana_2023_07
+
+    weather = tirana_2023_07().select(None, 12.0)
+    ids = ["on-off", "mpc"]
+    folder = OutputFolder(tmp_path / "early", "benchmark").open()
+    with Background(initializer=start_figure_worker) as pool:
+        early = EarlyFiles(folder.staging, pool, band=ComfortBand(24.0, 27.0), warmup_hours=6.0)
+        early.weather(weather)
+        result = run_benchmark(
+            weather, controllers=ids, warmup_hours=6.0,
+            on_study=lambda study: early.identification(study, weather), on_run=early.run,
+        )  # fmt: skip
+        assert {p.name for p in early.paths} >= {"weather.png", "run-mpc.png", "mpc.csv"}
+        write_benchmark(result, folder, early=early)
+    write_benchmark(result, tmp_path / "after")
+    for name in ("weather.png", "identification.png", "run-on-off.png", "run-mpc.png",
+                 "comparison.png", "timeseries/on-off.csv", "timeseries/mpc.csv"):  # fmt: skip
+        assert (tmp_path / "early" / name).read_bytes() == (tmp_path / "after" / name).read_bytes()

@@ -361,8 +361,9 @@ def benchmark(
     from hvaclab.comfort import comfort_definition
     from hvaclab.control import spec
     from hvaclab.control.registry import check_settings
+    from hvaclab.parallel import Background
     from hvaclab.plant.house import HouseParams, house_preset
-    from hvaclab.report.files import write_benchmark
+    from hvaclab.report.files import EarlyFiles, start_figure_worker, write_benchmark
     from hvaclab.sim import forecast_provider
     from hvaclab.weather import load_weather
     from hvaclab.weather.core import with_warmup
@@ -409,7 +410,12 @@ def benchmark(
         given[loaded.name] = loaded
     output = _output(out_dir, "benchmark")  # a folder that cannot be written: an error now
 
-    with contextlib.closing(output):
+    with contextlib.closing(output), Background(initializer=start_figure_worker) as pool:
+        # Figures and time series are drawn and written by forked workers as their data
+        # come, while the next design or controller runs here.
+        early = EarlyFiles(output.staging, pool, band=settings.band, warmup_hours=warmup,
+                           timeseries_format=ts_format)  # fmt: skip
+        early.weather(wx)
         t0 = time.perf_counter()
         n_designs = len({spec(c).design for c in ids} - {None} - set(given))
         log.info("benchmark: started (%d controllers)", len(ids))
@@ -423,6 +429,7 @@ def benchmark(
             result = run_benchmark(
                 wx, settings, ids, forecast=forecast, seed=seed, dt=dt, progress=tick,
                 designs=given, warmup_hours=warmup, warmup_source=source, resample_step=step,
+                on_study=lambda study: early.identification(study, wx), on_run=early.run,
             )  # fmt: skip
             table = None
             ran = [c for c in ids if c in result.runs]
@@ -438,6 +445,7 @@ def benchmark(
             result, output, max_discomfort=max_discomfort, sensitivity=table,
             started=_started(), compute_time=compute, command_line=_RUN["command_line"],
             weather_source=weather, house_preset=preset, timeseries_format=ts_format,
+            early=early,
         )  # fmt: skip
     wall = time.perf_counter() - _started()
     console = _print_benchmark(result, out_dir, wall, max_discomfort, compute)
@@ -969,6 +977,7 @@ def main(argv: list[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args:
         args = ["--help"]
+    _one_blas_thread()
     _RUN.update(command_line=shlex.join(["hvaclab", *args]), started=time.perf_counter())
     try:
         with _quiet_libraries():
@@ -980,6 +989,28 @@ def main(argv: list[str] | None = None) -> int:
     if status == EXIT_INTERRUPTED:
         print("interrupted", file=sys.stderr)
     return status
+
+
+#: Thread counts of the linear-algebra libraries in a command's process (unless set already).
+_BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+def _one_blas_thread() -> None:
+    """
+    One BLAS thread in the command's process, unless the user chose otherwise (and only if
+    numpy is not loaded yet, when the setting still counts).
+
+    A command's parallel work is by process (a benchmark's figure worker, Dask's workers);
+    BLAS threads that wait spinning for a core another process holds slowed the benchmark's
+    identification and designs by half, and a 48 h run's least squares are too small to
+    gain from a second thread (the same times with one).
+    """
+    import os
+
+    if "numpy" in sys.modules:
+        return
+    for name in _BLAS_THREADS:
+        os.environ.setdefault(name, "1")
 
 
 def _invoke(args: list[str]) -> int:

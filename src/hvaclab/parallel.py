@@ -10,10 +10,12 @@ default), with one core or one job, the jobs run here, in order, with the same r
 
 from __future__ import annotations
 
+import collections
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
 
 #: The function :func:`fork_map` hands to its workers (read there after the fork).
@@ -72,3 +74,92 @@ def fork_map(
         return [f.result() for f in futures]
     finally:
         _FUNCTION = None
+
+
+class Background:
+    """
+    Jobs run by a forked worker process while this process goes on: a benchmark draws each
+    controller's figure and writes its time series while the next controller runs.
+
+    A context manager. :meth:`submit` queues a job (a module-level function and its arguments,
+    pickled to the worker); the worker takes them in order, one at a time. :meth:`wait` runs
+    the jobs still queued here too, from the back of the queue, until every job has ended, and
+    raises the first error; leaving the ``with`` block drops the jobs not started (an
+    interrupted run) and stops the worker. Where ``fork`` is missing, or with ``workers=0``,
+    every job runs here at :meth:`wait`, in order, with the same results.
+
+    Parameters
+    ----------
+    workers : int, default 1
+        Worker processes (0: none, the jobs run here).
+    initializer : callable, optional
+        Called once in each worker as it starts (e.g. an import every job needs, done while
+        this process still computes).
+    """
+
+    def __init__(self, workers: int = 1, initializer: Callable[[], Any] | None = None):
+        self._pool = None
+        if workers > 0 and "fork" in multiprocessing.get_all_start_methods():
+            context = multiprocessing.get_context("fork")
+            self._pool = ProcessPoolExecutor(workers, mp_context=context, initializer=initializer)
+        self._slots = workers if self._pool is not None else 0
+        self._lock = threading.Lock()
+        self._queue: collections.deque[int] = collections.deque()  # jobs not yet started
+        self._jobs: list[tuple[Callable[..., Any], tuple]] = []
+        self._outcomes: dict[int, Future] = {}
+
+    def submit(self, function: Callable[..., Any], *args: Any) -> None:
+        """Queue ``function(*args)``; a free worker starts it at once."""
+        with self._lock:
+            self._jobs.append((function, args))
+            self._queue.append(len(self._jobs) - 1)
+        self._feed()
+
+    def _feed(self, done: Future | None = None) -> None:
+        """Hand queued jobs to free workers (also each job's done-callback)."""
+        with self._lock:
+            if done is not None:
+                self._slots += 1
+            while self._pool is not None and self._slots > 0 and self._queue:
+                index = self._queue.popleft()
+                self._slots -= 1
+                future = self._pool.submit(self._jobs[index][0], *self._jobs[index][1])
+                self._outcomes[index] = future
+                future.add_done_callback(self._feed)
+
+    def _here(self, index: int) -> Future:
+        """Run a job in this process; its outcome as a finished future."""
+        function, args = self._jobs[index]
+        outcome: Future = Future()
+        try:
+            outcome.set_result(function(*args))
+        except Exception as exc:
+            outcome.set_exception(exc)
+        return outcome
+
+    def wait(self) -> list[Any]:
+        """The results of every job submitted, in order, once all have ended; the first job
+        (in order) that failed raises its error here."""
+        while True:
+            with self._lock:
+                if not self._queue:
+                    break
+                index = self._queue.pop() if self._pool is not None else self._queue.popleft()
+            self._outcomes[index] = self._here(index)
+        outcomes = [self._outcomes[i] for i in range(len(self._jobs))]
+        errors = [outcome.exception() for outcome in outcomes]
+        self._jobs, self._outcomes = [], {}
+        for error in errors:
+            if error is not None:
+                raise error
+        return [outcome.result() for outcome in outcomes]
+
+    def __enter__(self) -> Background:
+        return self
+
+    def __exit__(self, *exc_info: Any) -> None:
+        with self._lock:
+            self._queue.clear()
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None

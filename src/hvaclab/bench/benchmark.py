@@ -246,6 +246,8 @@ def run_benchmark(
     resample_step: float | None = None,
     workers: int | None = None,
     workers_for_designs: int | None = None,
+    on_study: Callable[[IdentificationResult], None] | None = None,
+    on_run: Callable[[str, ClosedLoopResult], None] | None = None,
 ) -> BenchmarkResult:
     """
     Design on the plant, then run each controller on the same plant and weather.
@@ -284,6 +286,12 @@ def run_benchmark(
     workers_for_designs : int, optional
         Processes for the study's identification and the designs (default 1: here, in
         order); the results do not depend on it.
+    on_study : callable, optional
+        Called with the study's identification as soon as it is done.
+    on_run : callable, optional
+        Called with each controller's id and run (as :attr:`BenchmarkResult.runs` keeps it)
+        as soon as it is done: a caller starts its files while the next controller runs
+        (:class:`hvaclab.report.files.EarlyFiles`).
 
     Returns
     -------
@@ -340,6 +348,8 @@ def run_benchmark(
             if error is not None:
                 raise error  # as it would have been raised here
             study = value
+            if on_study is not None:
+                on_study(value)
             tick("identification (study)")
         elif error is not None:
             design_errors[name] = f"design {name} failed: {_error_text(error)}"
@@ -402,6 +412,8 @@ def run_benchmark(
         runs[cid], table[cid], used[cid] = record["run"], record["kpis"], record["settings"]
         if long_run:
             months[cid], weeks[cid] = record["monthly"], record["weekly"]
+        if on_run is not None:
+            on_run(cid, record["run"])
         tick(cid)
     assert study is not None  # the first job, raised above if it failed
     ran = [cid for cid in ids if cid in table]

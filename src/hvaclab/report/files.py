@@ -26,7 +26,7 @@ from hvaclab.bench.provenance import provenance
 from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, draws, recommend
 from hvaclab.control import reference_id
 from hvaclab.errors import ConfigError
-from hvaclab.parallel import fork_map
+from hvaclab.parallel import Background, fork_map
 from hvaclab.report import figures as fig
 from hvaclab.report.html import render_report
 from hvaclab.units import SECONDS_PER_HOUR
@@ -165,6 +165,7 @@ def write_benchmark(
     weather_source: str | None = None,
     house_preset: str | None = None,
     timeseries_format: str = "csv",
+    early: EarlyFiles | None = None,
 ) -> list[Path]:
     """
     Write a benchmark's files into ``out`` (created if needed), atomically as a unit.
@@ -191,6 +192,9 @@ def write_benchmark(
         Recorded in the provenance.
     timeseries_format : {"csv", "parquet"}, default "csv"
         Format of ``timeseries/<id>``.
+    early : EarlyFiles, optional
+        The files already started while the benchmark ran (in ``out``'s staging folder); the
+        others are handed to its pool, and every one is waited for here.
 
     Returns
     -------
@@ -207,35 +211,31 @@ def write_benchmark(
         if sensitivity is not None:
             io.write_frame_csv(staging / "sensitivity.csv", sensitivity.table)
             io.write_frame_csv(staging / "sensitivity_recommended.csv", sensitivity.recommended)
-        (staging / "timeseries").mkdir()
+        (staging / "timeseries").mkdir(exist_ok=True)
         tests = {cid: result.test_run(cid) for cid in result.runs}  # the warm-up left out
         band = result.config.band
-        plots: dict[str, Callable[[], Any]] = {
-            "weather": lambda: fig.plot_weather(result.weather),
-            "identification": lambda: fig.plot_identification_data(
-                result.identification.data,
-                start=result.weather.start - pd.Timedelta(hours=result.warmup_hours),
-            ),
-        }
-        if tests:
-            plots["comparison"] = lambda: fig.plot_comparison(tests, result.kpi_table(), 26.0)
-        for cid, run in tests.items():
-            plots[f"run-{cid}"] = functools.partial(
-                fig.plot_plant_run, run.plant, band=band, title=cid
-            )
-        jobs: dict[Path, Callable[[Path], Any]] = {}
-        for name, make_plot in plots.items():
-            jobs[staging / f"{name}.png"] = functools.partial(_save_plot, make_plot)
         if timeseries_format not in ("csv", "parquet"):
             raise ConfigError(f"timeseries format {timeseries_format!r}: csv or parquet")
-        for cid, run in tests.items():
-            writer = io.write_frame_csv if timeseries_format == "csv" else io.write_parquet
-            jobs[staging / "timeseries" / f"{cid}.{timeseries_format}"] = functools.partial(
-                writer, frame=run.timeseries
+        jobs = weather_job(staging, result.weather)
+        jobs.update(
+            identification_job(staging, result.identification, result.weather, result.warmup_hours)
+        )
+        if tests:
+            jobs[staging / "comparison.png"] = functools.partial(
+                _save_plot,
+                functools.partial(fig.plot_comparison, tests, result.kpi_table(), 26.0),
             )
+        for cid, run in tests.items():
+            jobs.update(run_jobs(staging, cid, run, band, timeseries_format))
         if result.monthly:
             jobs.update(_season_jobs(result, tests, staging))
-        write_files(jobs)
+        if early is None:
+            write_files(jobs)
+        else:  # the files the benchmark started while it ran are not written twice
+            for path, job in jobs.items():
+                if path not in early.paths:
+                    early.pool.submit(job, path)
+            early.pool.wait()
         pngs = {p.stem: p.read_bytes() for p in jobs if p.suffix == ".png"}
         if started is not None:
             wall_time = time.perf_counter() - started
@@ -254,6 +254,98 @@ def write_benchmark(
         return folder.commit(last="report.html")
     finally:
         folder.close()
+
+
+def weather_job(staging: Path, weather) -> dict[Path, Callable[[Path], Any]]:
+    """``weather.png``'s job."""
+    return {staging / "weather.png": functools.partial(
+        _save_plot, functools.partial(fig.plot_weather, weather))}  # fmt: skip
+
+
+def identification_job(
+    staging: Path, study, weather, warmup_hours: float
+) -> dict[Path, Callable[[Path], Any]]:
+    """``identification.png``'s job: the study's identification run, on the clock of the
+    period with its warm-up."""
+    start = weather.start - pd.Timedelta(hours=warmup_hours)
+    plot = functools.partial(fig.plot_identification_data, study.data, start=start)
+    return {staging / "identification.png": functools.partial(_save_plot, plot)}
+
+
+def run_jobs(
+    staging: Path, cid: str, test, band, timeseries_format: str
+) -> dict[Path, Callable[[Path], Any]]:
+    """One controller's figure (``run-<id>.png``) and time series (``timeseries/<id>``), from
+    its run over the test window."""
+    writer = io.write_frame_csv if timeseries_format == "csv" else io.write_parquet
+    plot = functools.partial(fig.plot_plant_run, test.plant, band=band, title=cid)
+    return {
+        staging / f"run-{cid}.png": functools.partial(_save_plot, plot),
+        staging / "timeseries" / f"{cid}.{timeseries_format}": functools.partial(
+            writer, frame=test.timeseries
+        ),
+    }
+
+
+def start_figure_worker() -> None:
+    """A figure worker's start (:class:`~hvaclab.parallel.Background`'s ``initializer``):
+    matplotlib imported once, while the benchmark still runs."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot
+
+
+class EarlyFiles:
+    """
+    A benchmark's files that need only part of it, started as their data come while the rest
+    still runs: the weather and identification figures, and each controller's figure and time
+    series as its run ends. :func:`write_benchmark` then writes the others and waits for all.
+
+    Parameters
+    ----------
+    staging : Path
+        The output folder's staging folder (:attr:`hvaclab.io.OutputFolder.staging`).
+    pool : Background
+        Where the jobs run (:class:`hvaclab.parallel.Background`).
+    band : ComfortBand
+        Shaded on the run figures.
+    warmup_hours : float
+        The warm-up left out of each run's files. [h]
+    timeseries_format : {"csv", "parquet"}
+
+    Notes
+    -----
+    A run resampled for a long period (``resample_step``) is passed as it is kept, so the files
+    are those :func:`write_benchmark` alone would write.
+    """
+
+    def __init__(self, staging: Path, pool: Background, *, band, warmup_hours: float,
+                 timeseries_format: str = "csv"):  # fmt: skip
+        if timeseries_format not in ("csv", "parquet"):
+            raise ConfigError(f"timeseries format {timeseries_format!r}: csv or parquet")
+        self.staging, self.pool, self.band = Path(staging), pool, band
+        self.warmup_hours, self.timeseries_format = warmup_hours, timeseries_format
+        self.paths: set[Path] = set()
+        (self.staging / "timeseries").mkdir(exist_ok=True)
+
+    def _submit(self, jobs: dict[Path, Callable[[Path], Any]]) -> None:
+        for path, job in jobs.items():
+            self.pool.submit(job, path)
+            self.paths.add(path)
+
+    def weather(self, weather) -> None:
+        """The period's weather (``weather.png``)."""
+        self._submit(weather_job(self.staging, weather))
+
+    def identification(self, study, weather) -> None:
+        """The study's identification run (``identification.png``)."""
+        self._submit(identification_job(self.staging, study, weather, self.warmup_hours))
+
+    def run(self, cid: str, run) -> None:
+        """A controller's run, warm-up included, as :class:`BenchmarkResult` keeps it."""
+        test = run.since(self.warmup_hours * SECONDS_PER_HOUR)
+        self._submit(run_jobs(self.staging, cid, test, self.band, self.timeseries_format))
 
 
 def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Path, Callable]:

@@ -1,0 +1,52 @@
+"""hvaclab.parallel: forked jobs give the results and errors of the jobs run in order."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from hvaclab.parallel import Background, fork_map
+
+
+def _square(x):
+    return x * x
+
+
+def _pid_and_square(x):
+    return os.getpid(), x * x
+
+
+def _fail_on_three(x):
+    if x == 3:
+        raise ValueError("three")
+    return x
+
+
+def test_fork_map_keeps_the_order():
+    assert fork_map(_square, range(7), workers=2) == [x * x for x in range(7)]
+
+
+@pytest.mark.parametrize("workers", [0, 1, 2])
+def test_background_returns_every_result_in_order(workers):
+    with Background(workers) as pool:
+        for x in range(9):
+            pool.submit(_pid_and_square, x)
+        out = pool.wait()
+    assert [square for _, square in out] == [x * x for x in range(9)]
+    pids = {pid for pid, _ in out}
+    if workers == 0:
+        assert pids == {os.getpid()}  # inline: every job here, in order
+    else:
+        assert pids - {os.getpid()}  # the worker ran some; this process may have helped
+
+
+@pytest.mark.parametrize("workers", [0, 1])
+def test_background_raises_the_first_error_after_all_jobs(workers, tmp_path):
+    with Background(workers) as pool:
+        for x in range(6):
+            pool.submit(_fail_on_three, x)
+        with pytest.raises(ValueError, match="three"):
+            pool.wait()
+        pool.submit(_square, 4)  # the pool goes on after a failed wait
+        assert pool.wait() == [16]
