@@ -41,6 +41,15 @@ def test_background_returns_every_result_in_order(workers):
         assert pids - {os.getpid()}  # the worker ran some; this process may have helped
 
 
+def test_background_can_leave_every_job_to_its_worker():
+    with Background(1) as pool:
+        for x in range(6):
+            pool.submit(_pid_and_square, x)
+        out = pool.wait(here=False)
+    assert [square for _, square in out] == [x * x for x in range(6)]
+    assert os.getpid() not in {pid for pid, _ in out}
+
+
 @pytest.mark.parametrize("workers", [0, 1])
 def test_background_raises_the_first_error_after_all_jobs(workers, tmp_path):
     with Background(workers) as pool:

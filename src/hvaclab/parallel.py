@@ -14,6 +14,7 @@ import collections
 import multiprocessing
 import os
 import threading
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
@@ -83,10 +84,10 @@ class Background:
 
     A context manager. :meth:`submit` queues a job (a module-level function and its arguments,
     pickled to the worker); the worker takes them in order, one at a time. :meth:`wait` runs
-    the jobs still queued here too, from the back of the queue, until every job has ended, and
-    raises the first error; leaving the ``with`` block drops the jobs not started (an
-    interrupted run) and stops the worker. Where ``fork`` is missing, or with ``workers=0``,
-    every job runs here at :meth:`wait`, in order, with the same results.
+    the jobs still queued here too (unless told not to), from the back of the queue, until
+    every job has ended, and raises the first error; leaving the ``with`` block drops the jobs
+    not started (an interrupted run) and stops the worker. Where ``fork`` is missing, or with
+    ``workers=0``, every job runs here at :meth:`wait`, in order, with the same results.
 
     Parameters
     ----------
@@ -105,7 +106,7 @@ class Background:
         self._slots = workers if self._pool is not None else 0
         self._lock = threading.Lock()
         self._queue: collections.deque[int] = collections.deque()  # jobs not yet started
-        self._jobs: list[tuple[Callable[..., Any], tuple]] = []
+        self._jobs: list[tuple[Callable[..., Any], tuple] | None] = []
         self._outcomes: dict[int, Future] = {}
 
     def submit(self, function: Callable[..., Any], *args: Any) -> None:
@@ -123,13 +124,22 @@ class Background:
             while self._pool is not None and self._slots > 0 and self._queue:
                 index = self._queue.popleft()
                 self._slots -= 1
-                future = self._pool.submit(self._jobs[index][0], *self._jobs[index][1])
+                function, args = self._take(index)
+                future = self._pool.submit(function, *args)
                 self._outcomes[index] = future
                 future.add_done_callback(self._feed)
 
+    def _take(self, index: int) -> tuple[Callable[..., Any], tuple]:
+        """A queued job, its reference dropped here: a job's data (a season's time series)
+        is held only until the job has run."""
+        job = self._jobs[index]
+        assert job is not None  # each job is taken once
+        self._jobs[index] = None
+        return job
+
     def _here(self, index: int) -> Future:
         """Run a job in this process; its outcome as a finished future."""
-        function, args = self._jobs[index]
+        function, args = self._take(index)
         outcome: Future = Future()
         try:
             outcome.set_result(function(*args))
@@ -137,15 +147,29 @@ class Background:
             outcome.set_exception(exc)
         return outcome
 
-    def wait(self) -> list[Any]:
-        """The results of every job submitted, in order, once all have ended; the first job
-        (in order) that failed raises its error here."""
-        while True:
+    def wait(self, here: bool = True) -> list[Any]:
+        """
+        The results of every job submitted, in order, once all have ended; the first job
+        (in order) that failed raises its error here.
+
+        Parameters
+        ----------
+        here : bool, default True
+            Run queued jobs in this process too (from the back of the queue) while the
+            workers take theirs; False leaves them to the workers (a process that already
+            holds much memory keeps its peak).
+        """
+        while here or self._pool is None:
             with self._lock:
                 if not self._queue:
                     break
                 index = self._queue.pop() if self._pool is not None else self._queue.popleft()
             self._outcomes[index] = self._here(index)
+        while True:  # the jobs left to the workers: each handed on as one ends
+            with self._lock:
+                if not self._queue:
+                    break
+            time.sleep(0.01)
         outcomes = [self._outcomes[i] for i in range(len(self._jobs))]
         errors = [outcome.exception() for outcome in outcomes]
         self._jobs, self._outcomes = [], {}

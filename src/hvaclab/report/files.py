@@ -232,10 +232,12 @@ def write_benchmark(
         if early is None:
             write_files(jobs)
         else:  # the files the benchmark started while it ran are not written twice
-            for path, job in jobs.items():
-                if path not in early.paths:
-                    early.pool.submit(job, path)
-            early.pool.wait()
+            # The others need every run: forked workers inherit them (a season's would cost
+            # hundreds of MB pickled to the background worker) while it ends its queue.
+            write_files({path: job for path, job in jobs.items() if path not in early.paths})
+            # This process takes the last of that queue too, but not a season's jobs: it holds
+            # every run already, and the worker has the season-long series it needs.
+            early.pool.wait(here=not result.monthly)
         pngs = {p.stem: p.read_bytes() for p in jobs if p.suffix == ".png"}
         if started is not None:
             wall_time = time.perf_counter() - started
