@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hvaclab.bench.benchmark import VERDICT_UNITS
 from hvaclab.bench.kpis import (
     END_STATE_UNITS,
     KPI_UNITS,
@@ -104,9 +105,11 @@ def test_benchmark_writes_every_file(default_run):
     ids = ["on-off", "pi-hysteresis", "pi-variable-setpoint", "pi-variable-setpoint-gradient",
            "mpc", "mpc-gradient", "mpc-economic"]  # fmt: skip
     assert list(data["controllers"]) == ids
-    assert data["units"] == {**KPI_UNITS, **END_STATE_UNITS}
+    assert data["units"] == {**KPI_UNITS, **END_STATE_UNITS, **VERDICT_UNITS}
     for cid in ids:
-        assert set(data["controllers"][cid]) == set(KPI_UNITS) | set(END_STATE_UNITS)
+        assert set(data["controllers"][cid]) == set(KPI_UNITS) | set(END_STATE_UNITS) | set(
+            VERDICT_UNITS
+        )
         assert (out / "timeseries" / f"{cid}.csv").stat().st_size > 100_000
         assert (out / f"run-{cid}.png").stat().st_size > 10_000
     for name in ("weather", "identification", "comparison"):

@@ -37,11 +37,12 @@ def test_a_benchmark_where_none_qualifies_says_so(tmp_path, capsys):
     page = (out / "report.html").read_text(encoding="utf-8")
     assert "No recommendation" in page and "Recommendation:" not in page
     assert "no recommendation" in capsys.readouterr().out
-    # A wider limit, set by the user, admits it.
+    # A wider limit, set by the user, admits it: 16 K h per 48 h is 2 K h over these 6 h.
     out = tmp_path / "wide"
-    assert main([*args, "--max-discomfort", "2", "--out", str(out)]) == 0
+    assert main([*args, "--max-discomfort", "16", "--out", str(out)]) == 0
     payload = json.loads((out / "kpis.json").read_text(encoding="utf-8"))
     assert payload["recommendation"]["controller"] == "pi-variable-setpoint"
+    assert payload["recommendation"]["limit"] == pytest.approx(2.0)
     assert "Recommendation: pi-variable-setpoint" in (out / "report.html").read_text("utf-8")
 
 
@@ -76,3 +77,49 @@ def test_a_difference_within_the_corrections_uncertainty_is_a_draw():
     table["b"] = row(38.36, 40.40, 0.0)
     table["a"] = row(38.30, 40.28, 0.0)
     assert draws(table) == []  # with no uncertainty, 0.12 kWh ranks them
+
+
+def test_the_limit_is_per_48_hours_of_period():
+    from hvaclab.bench.ranking import comfort_limit
+
+    assert comfort_limit(0.5, 48.0) == pytest.approx(0.5)
+    assert comfort_limit(0.5, 122 * 24.0) == pytest.approx(30.5)
+    assert comfort_limit(0.5, 6.0) == pytest.approx(0.0625)
+
+
+def test_cold_the_house_has_without_cooling_is_not_counted_against_a_controller():
+    from hvaclab.bench.benchmark import attributable_discomfort
+
+    # Above the band all counts; below it only beyond the free-floating house's 90 K h.
+    assert attributable_discomfort(2.0, 95.0, 90.0) == pytest.approx(7.0)
+    assert attributable_discomfort(2.0, 80.0, 90.0) == pytest.approx(2.0)
+    table = {
+        "overcools": {"discomfort": 95.0, "discomfort_attributable": 25.0, "energy_elec": 30.0},
+        "floats": {"discomfort": 91.0, "discomfort_attributable": 1.0, "energy_elec": 40.0},
+    }
+    assert recommend(table, max_discomfort=5.0) == "floats"
+    assert recommend(table, max_discomfort=30.0) == "overcools"
+
+
+def test_a_cooling_only_controller_is_never_warmer_than_the_house_without_cooling():
+    """The free-floating reference bounds every controller's cold discomfort from below (a
+    cooling-only unit only takes heat out), on cool early-June days of the synthetic Tirana
+    year where the house floats below the band at night."""
+    from hvaclab.bench.benchmark import run_benchmark
+    from hvaclab.weather import load_weather
+
+    source = load_weather("tirana-year")
+    weather = source.select("06-10", 48.0)
+    ids = ["on-off", "pi-variable-setpoint", "mpc"]
+    result = run_benchmark(weather, controllers=ids, warmup_source=source)
+    free = result.free_floating
+    assert free is not None and free.discomfort_cold > 1.0  # the house is cool at night
+    assert free.compressor_starts == 0  # its energy is the unit's standby alone
+    table = result.kpi_table()
+    for cid in ids:
+        assert table[cid]["discomfort_cold"] >= free.discomfort_cold - 1e-9, cid
+        assert table[cid]["temp_in_mean"] <= free.temp_in_mean + 1e-9, cid
+        excess = table[cid]["discomfort_cold"] - free.discomfort_cold
+        assert table[cid]["discomfort_attributable"] == pytest.approx(
+            table[cid]["discomfort_hot"] + excess
+        )

@@ -299,7 +299,10 @@ def benchmark(
     ] = None,
     max_discomfort: Annotated[
         float,
-        typer.Option(help="Comfort limit of the recommendation [K h over the period]."),
+        typer.Option(
+            help="Comfort limit of the recommendation [K h per 48 h of period, in proportion "
+            "for other lengths]; cold the house has without cooling is not counted."
+        ),
     ] = 0.5,
     comfort: Annotated[
         str | None,
@@ -802,7 +805,8 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     from hvaclab.bench.ranking import draws, recommend
 
     table_data = result.kpi_table()
-    best = recommend(table_data, max_discomfort)
+    limit = result.comfort_limit(max_discomfort)
+    best = recommend(table_data, limit)
     wx = result.weather
     band = result.config.band.label
     title = (
@@ -829,9 +833,17 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         table.add_row(Text(cid + mark), *(Text(c) for c in cells))
     console = _console()
     console.print(table)
+    free = result.free_floating
+    counted = (
+        f" (below the band: beyond the {free.discomfort_cold:.1f} K h of the house without "
+        "cooling)"
+        if free is not None and free.discomfort_cold > 0.0
+        else ""
+    )
+    per = "" if abs(wx.duration / 3600 - 48.0) < 1e-9 else f" ({max_discomfort:g} K h per 48 h)"
     if best is not None:
-        rule = f"least corrected energy with discomfort <= {max_discomfort:g} K h"
-        tied = draws(table_data, max_discomfort)
+        rule = f"least corrected energy with discomfort <= {limit:.3g} K h{per}{counted}"
+        tied = draws(table_data, limit)
         tie = (
             f"; a draw with {', '.join(tied)} (within the correction's uncertainty)"
             if tied
@@ -840,8 +852,9 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         console.print(Text(f"* recommended: {rule}{tie}"))
     else:
         console.print(
-            Text(f"no recommendation: no controller kept discomfort <= {max_discomfort:g} K h")
-        )
+            Text(f"no recommendation: no controller kept discomfort <= {limit:.3g} K h{per}"
+                 f"{counted}")
+        )  # fmt: skip
     designed = ", ".join(
         f"{name} ({'on this plant' if rec['designed_on_simulated_plant'] else rec['source']})"
         for name, rec in result.models().items()

@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import multiprocessing
 import os
+import pickle
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -77,6 +78,12 @@ def fork_map(
         _FUNCTION = None
 
 
+def _run_pickled(job: bytes) -> Any:
+    """A :class:`Background` job: ``function(*args)`` from its pickle."""
+    function, args = pickle.loads(job)
+    return function(*args)
+
+
 class Background:
     """
     Jobs run by a forked worker process while this process goes on: a benchmark draws each
@@ -106,13 +113,20 @@ class Background:
         self._slots = workers if self._pool is not None else 0
         self._lock = threading.Lock()
         self._queue: collections.deque[int] = collections.deque()  # jobs not yet started
-        self._jobs: list[tuple[Callable[..., Any], tuple] | None] = []
+        self._jobs: list[bytes | None] = []  # each job pickled when it was submitted
         self._outcomes: dict[int, Future] = {}
 
     def submit(self, function: Callable[..., Any], *args: Any) -> None:
-        """Queue ``function(*args)``; a free worker starts it at once."""
+        """
+        Queue ``function(*args)``; a free worker starts it at once.
+
+        The job is pickled here, now: it sees its data as they are at this call, whatever this
+        process does with them afterwards (pickling them later, beside this process's work on
+        them, could catch a dict in the middle of a change).
+        """
+        job = pickle.dumps((function, args), protocol=pickle.HIGHEST_PROTOCOL)
         with self._lock:
-            self._jobs.append((function, args))
+            self._jobs.append(job)
             self._queue.append(len(self._jobs) - 1)
         self._feed()
 
@@ -124,12 +138,11 @@ class Background:
             while self._pool is not None and self._slots > 0 and self._queue:
                 index = self._queue.popleft()
                 self._slots -= 1
-                function, args = self._take(index)
-                future = self._pool.submit(function, *args)
+                future = self._pool.submit(_run_pickled, self._take(index))
                 self._outcomes[index] = future
                 future.add_done_callback(self._feed)
 
-    def _take(self, index: int) -> tuple[Callable[..., Any], tuple]:
+    def _take(self, index: int) -> bytes:
         """A queued job, its reference dropped here: a job's data (a season's time series)
         is held only until the job has run."""
         job = self._jobs[index]
@@ -139,10 +152,9 @@ class Background:
 
     def _here(self, index: int) -> Future:
         """Run a job in this process; its outcome as a finished future."""
-        function, args = self._take(index)
         outcome: Future = Future()
         try:
-            outcome.set_result(function(*args))
+            outcome.set_result(_run_pickled(self._take(index)))
         except Exception as exc:
             outcome.set_exception(exc)
         return outcome

@@ -21,6 +21,7 @@ from hvaclab.bench import season
 from hvaclab.bench.config import BenchmarkConfig
 from hvaclab.bench.kpis import EndState, Kpis, end_state_corrections, kpis, stored_heat_change
 from hvaclab.bench.provenance import controller_settings, model_order
+from hvaclab.bench.ranking import comfort_limit
 from hvaclab.control import Controller, make, reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
 from hvaclab.design import Design, design, identification, plant_fingerprint
@@ -28,7 +29,7 @@ from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult
 from hvaclab.parallel import fork_map
-from hvaclab.plant.plant import Plant
+from hvaclab.plant.plant import Plant, PlantResult
 from hvaclab.sim import ClosedLoopResult, forecast_provider, run_closed_loop
 from hvaclab.units import SECONDS_PER_HOUR
 from hvaclab.weather import Weather, tirana_2023_07
@@ -150,6 +151,13 @@ class BenchmarkResult:
     """A long run's electrical energy per whole week, per controller id. [kWh]"""
     resample_step: float | None = None
     """The interval :attr:`runs` were resampled to after their KPIs (None: the plant step). [s]"""
+    free_floating: Kpis | None = None
+    """The house without cooling over the test window (after the same warm-up without
+    cooling), scored on the band: the cold discomfort no cooling-only controller can prevent
+    (:meth:`kpi_table`'s ``discomfort_attributable``)."""
+    free_floating_run: PlantResult | None = None
+    """That run over the test window (resampled as :attr:`runs`), for re-scoring on other
+    bands."""
 
     def test_run(self, cid: str) -> ClosedLoopResult:
         """A controller's run over the test window (the warm-up left out, times from its start)."""
@@ -157,10 +165,17 @@ class BenchmarkResult:
 
     def kpi_table(self) -> dict[str, dict[str, float]]:
         """KPIs per controller id as plain dicts (for JSON, CSV and the report), with the
-        end-state correction's ``energy_elec_corrected`` and its uncertainty."""
+        end-state correction's ``energy_elec_corrected`` and its uncertainty, and the
+        discomfort the ranking counts (``discomfort_attributable``,
+        :func:`attributable_discomfort`)."""
         out = {}
+        free_cold = self.free_floating.discomfort_cold if self.free_floating else None
         for cid, k in self.kpis.items():
             row: dict[str, float] = k.to_dict()
+            if free_cold is not None:
+                row["discomfort_attributable"] = attributable_discomfort(
+                    k.discomfort_hot, k.discomfort_cold, free_cold
+                )
             end = self.end_states.get(cid)
             if end is not None:
                 row["heat_stored_end"] = end.heat_stored
@@ -169,6 +184,11 @@ class BenchmarkResult:
                 row["energy_correction_uncertainty"] = end.uncertainty
             out[cid] = row
         return out
+
+    def comfort_limit(self, max_discomfort: float) -> float:
+        """The recommendation's limit over this period: ``max_discomfort`` per 48 h
+        (:func:`~hvaclab.bench.ranking.comfort_limit`). [K h]"""
+        return comfort_limit(max_discomfort, self.weather.duration / SECONDS_PER_HOUR)
 
     def models(self) -> dict[str, dict[str, Any]]:
         """Provenance of each design: which plant it was designed on, and whether that is the
@@ -181,6 +201,20 @@ class BenchmarkResult:
             record["order"] = model_order(d.result)
             out[name] = record
         return out
+
+
+#: Units of the columns :meth:`BenchmarkResult.kpi_table` adds for the verdict.
+VERDICT_UNITS: dict[str, str] = {"discomfort_attributable": "K h"}
+
+
+def attributable_discomfort(hot: float, cold: float, free_cold: float) -> float:
+    """
+    The discomfort a cooling controller answers for: all of it above the band, and below it
+    only what lies beyond the house's own without cooling (``free_cold``). A cooling-only unit
+    cannot warm the house: the cool nights of June and September, when the house floats below
+    the band with the unit off, are the house's, not the controller's. [K h]
+    """
+    return hot + max(0.0, cold - free_cold)
 
 
 def parse_controllers(text: str | None) -> tuple[str, ...]:
@@ -357,6 +391,14 @@ def run_benchmark(
             done[name] = value
             tick(f"design ({name})")
 
+    # The house without cooling (warm-up included): the cold discomfort no cooling-only
+    # controller can prevent, which the ranking does not count against it.
+    free_run = plant.run(0.0).since(warmup_s)
+    free = kpis(free_run.timeseries, plant.dt, config.band)
+    if resample_step is not None:
+        small = season.resample(free_run.timeseries, plant.dt, resample_step)
+        free_run = dataclasses.replace(free_run, timeseries=small, dt=resample_step)
+
     def run_one(cid: str) -> dict[str, Any]:
         """One controller's run and everything computed from it at the plant step."""
         try:
@@ -424,7 +466,7 @@ def run_benchmark(
         forecast=forecast, seed=seed, designs=done, plant=plant_fingerprint(plant),
         warmup_hours=float(warmup_hours), warmup_weather=how, end_states=ends,
         failures=failures, controller_settings=used, monthly=months, weekly=weeks,
-        resample_step=resample_step,
+        resample_step=resample_step, free_floating=free, free_floating_run=free_run,
     )  # fmt: skip
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from hvaclab.bench.benchmark import BenchmarkResult, run_benchmark
+from hvaclab.bench.benchmark import BenchmarkResult, attributable_discomfort, run_benchmark
 from hvaclab.bench.config import BenchmarkConfig
 from hvaclab.bench.kpis import kpis
 from hvaclab.bench.ranking import recommend
@@ -67,7 +67,8 @@ def ranking_sensitivity(
         As for :func:`~hvaclab.bench.benchmark.run_benchmark` (the config's own band is
         replaced by each of :data:`BANDS`).
     max_discomfort : float, default 0.5
-        The recommendation's limit. [K h]
+        The recommendation's limit per 48 h of period (the ``max_discomfort`` column: over
+        the period). [K h]
     designs : dict, optional
         Designs to share (for example a benchmark's ``result.designs``); designed once here
         otherwise.
@@ -94,11 +95,19 @@ def ranking_sensitivity(
         tests = {cid: result.test_run(cid).plant for cid in table}  # each window sliced once
         scored = {
             basis: {
-                cid: kpis(test.timeseries, test.dt, _band(name, basis)).discomfort
+                cid: kpis(test.timeseries, test.dt, _band(name, basis))
                 for cid, test in tests.items()
             }
             for basis in BASES
         }
+        free = result.free_floating_run
+        free_cold = {
+            basis: kpis(free.timeseries, free.dt, _band(name, basis)).discomfort_cold
+            if free is not None
+            else 0.0
+            for basis in BASES
+        }
+        limit = result.comfort_limit(max_discomfort)
         for cid, row in table.items():
             rows.append(
                 {
@@ -107,15 +116,20 @@ def ranking_sensitivity(
                     "saving_pct": 100.0 * (1.0 - row["energy_elec"] / ref["energy_elec"]),
                     "saving_corrected_pct": 100.0
                     * (1.0 - row["energy_elec_corrected"] / ref["energy_elec_corrected"]),
-                    "discomfort_air": scored["air"][cid],
-                    "discomfort_operative": scored["operative"][cid],
+                    "discomfort_air": scored["air"][cid].discomfort,
+                    "discomfort_operative": scored["operative"][cid].discomfort,
                 }
             )
         for basis in BASES:
             for corrected in (False, True):
                 view = {
                     cid: {
-                        "discomfort": scored[basis][cid],
+                        "discomfort": scored[basis][cid].discomfort,
+                        "discomfort_attributable": attributable_discomfort(
+                            scored[basis][cid].discomfort_hot,
+                            scored[basis][cid].discomfort_cold,
+                            free_cold[basis],
+                        ),
                         "energy_elec": row[
                             "energy_elec_corrected" if corrected else "energy_elec"
                         ],
@@ -127,8 +141,8 @@ def ranking_sensitivity(
                         "band": name,
                         "basis": basis,
                         "corrected": corrected,
-                        "recommended": recommend(view, max_discomfort),
-                        "max_discomfort": max_discomfort,
+                        "recommended": recommend(view, limit),
+                        "max_discomfort": limit,
                     }
                 )
         if progress is not None:

@@ -20,7 +20,7 @@ import pandas as pd
 
 from hvaclab import __version__, io
 from hvaclab.bench import season
-from hvaclab.bench.benchmark import BenchmarkResult, study_table_4
+from hvaclab.bench.benchmark import VERDICT_UNITS, BenchmarkResult, study_table_4
 from hvaclab.bench.kpis import END_STATE_UNITS, KPI_UNITS
 from hvaclab.bench.provenance import provenance
 from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, draws, recommend
@@ -94,16 +94,28 @@ def benchmark_payload(
     """What ``kpis.json`` holds: units, KPIs per controller, the failed controllers, the
     recommendation, the run's settings, provenance."""
     weather = result.weather
+    limit = result.comfort_limit(max_discomfort)
+    free = result.free_floating
     return {
-        "units": {**KPI_UNITS, **END_STATE_UNITS},
+        "units": {**KPI_UNITS, **END_STATE_UNITS, **VERDICT_UNITS},
         "controllers": result.kpi_table(),
         "failed": dict(result.failures),
         "recommendation": {
-            "controller": recommend(result.kpi_table(), max_discomfort),
-            "draws": draws(result.kpi_table(), max_discomfort),
+            "controller": recommend(result.kpi_table(), limit),
+            "draws": draws(result.kpi_table(), limit),
             "rule": "least end-state-corrected electrical energy among the controllers with at "
-            "most max_discomfort; draws: within the corrections' uncertainty of it",
+            "most limit of discomfort_attributable (all the discomfort above the band, and "
+            "below it what lies beyond the free-floating house's); limit = max_discomfort per "
+            "48 h of period; draws: within the corrections' uncertainty of it",
             "max_discomfort": max_discomfort,
+            "limit": limit,
+        },
+        "free_floating": None
+        if free is None
+        else {
+            "kpis": free.to_dict(),
+            "note": "the house without cooling over the period (after the same warm-up "
+            "without cooling): its cold discomfort no cooling-only controller can prevent",
         },
         "weather": weather.name,
         "period": {
@@ -181,7 +193,8 @@ def write_benchmark(
         Seconds the benchmark took (shown in the report and ``kpis.json``); with ``started``,
         measured instead from ``started`` to the files written. [s]
     max_discomfort : float, default 0.5
-        The recommendation's comfort limit. [K h]
+        The recommendation's comfort limit per 48 h of period
+        (:meth:`~hvaclab.bench.benchmark.BenchmarkResult.comfort_limit`). [K h]
     sensitivity : Sensitivity, optional
         The ranking-sensitivity tables (written as ``sensitivity.csv`` and shown in the report).
     started : float, optional

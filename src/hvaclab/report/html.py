@@ -11,7 +11,14 @@ import html
 import math
 
 from hvaclab.bench.kpis import END_STATE_UNITS, KPI_UNITS
-from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, draws, ranking_energy, recommend
+from hvaclab.bench.ranking import (
+    ACCEPTABLE_DISCOMFORT,
+    LIMIT_HOURS,
+    draws,
+    ranking_discomfort,
+    ranking_energy,
+    recommend,
+)
 from hvaclab.control import reference_id, role_id
 
 #: KPIs shown in the report's table, in order, with their column headings.
@@ -99,7 +106,8 @@ def render_report(
     study_table : dict
         The study's Table 4 (controller id -> mean power, mean indoor, mean cooling).
     max_discomfort : float, default 0.5
-        The recommendation's comfort limit. [K h]
+        The recommendation's comfort limit per 48 h of period
+        (:meth:`~hvaclab.bench.benchmark.BenchmarkResult.comfort_limit`). [K h]
     sensitivity : Sensitivity, optional
         :func:`hvaclab.bench.sensitivity.ranking_sensitivity`'s tables (``--sensitivity``).
     provenance : dict, optional
@@ -113,8 +121,9 @@ def render_report(
         HTML.
     """
     table = result.kpi_table()
-    best = recommend(table, max_discomfort)
-    tied = draws(table, max_discomfort)
+    limit = result.comfort_limit(max_discomfort)
+    best = recommend(table, limit)
+    tied = draws(table, limit)
     reference, thermostat = reference_id(), role_id("thermostat")
     esc = html.escape
     weather = result.weather
@@ -157,7 +166,7 @@ def render_report(
             f"of the time with "
             f"{k['discomfort']:.2f} K h of discomfort, and started the compressor "
             f"{k['compressor_starts']:.0f} times. It is the least-energy controller among "
-            f"those with at most {max_discomfort:g} K h of discomfort"
+            f"those with at most {_limit_text(result, max_discomfort)} of discomfort"
             + (
                 f"; a draw with {esc(', '.join(tied))}: their corrected energies differ from "
                 "its by less than the end-state corrections' uncertainty"
@@ -167,12 +176,12 @@ def render_report(
             + ".</p>"
         )
     else:
-        least = min(table, key=lambda c: table[c]["discomfort"]) if table else None
+        least = min(table, key=lambda c: ranking_discomfort(table[c])) if table else None
         parts.append(
             f'<p class="lead"><b>No recommendation.</b> None of the controllers kept the '
-            f"discomfort at or below {max_discomfort:g} K h over the period"
+            f"discomfort at or below {_limit_text(result, max_discomfort)} over the period"
             + (
-                f" (the least: {esc(least)}, {table[least]['discomfort']:.2f} K h)"
+                f" (the least: {esc(least)}, {ranking_discomfort(table[least]):.2f} K h)"
                 if least is not None
                 else ""
             )
@@ -250,6 +259,23 @@ def render_report(
         parts += provenance_section(provenance)
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _limit_text(result, max_discomfort: float) -> str:
+    """The recommendation's limit in words, with how discomfort is counted when the house is
+    cold without cooling."""
+    hours = result.weather.duration / 3600.0
+    limit = result.comfort_limit(max_discomfort)
+    text = f"{limit:.3g} K h"
+    if abs(hours - LIMIT_HOURS) > 1e-9:
+        text += f" ({max_discomfort:g} K h per {LIMIT_HOURS:g} h)"
+    free = getattr(result, "free_floating", None)
+    if free is not None and free.discomfort_cold > 0.0:
+        text += (
+            f" counted above the band, and below it beyond the {free.discomfort_cold:.1f} K h "
+            "the house has without cooling (a cooling-only unit cannot warm it)"
+        )
+    return text
 
 
 def _times(wall_time, compute_time) -> str:
