@@ -164,9 +164,10 @@ def render_report(
             f"({'; '.join(clauses) or 'the least energy'}), kept "
             f"the indoor {band.basis} temperature in the comfort band {k['time_in_band']:.0f} % "
             f"of the time with "
-            f"{k['discomfort']:.2f} K h of discomfort, and started the compressor "
-            f"{k['compressor_starts']:.0f} times. It is the least-energy controller among "
-            f"those with at most {_limit_text(result, max_discomfort)} of discomfort"
+            f"{k['discomfort']:.2f} K h of discomfort{_own_discomfort(result, k)}, and started "
+            f"the compressor {k['compressor_starts']:.0f} times. It is the least-energy "
+            f"controller among those with at most {_limit_text(result, max_discomfort)} of "
+            "discomfort of their own"
             + (
                 f"; a draw with {esc(', '.join(tied))}: their corrected energies differ from "
                 "its by less than the end-state corrections' uncertainty"
@@ -269,13 +270,20 @@ def _limit_text(result, max_discomfort: float) -> str:
     text = f"{limit:.3g} K h"
     if abs(hours - LIMIT_HOURS) > 1e-9:
         text += f" ({max_discomfort:g} K h per {LIMIT_HOURS:g} h)"
-    free = getattr(result, "free_floating", None)
-    if free is not None and free.discomfort_cold > 0.0:
-        text += (
-            f" counted above the band, and below it beyond the {free.discomfort_cold:.1f} K h "
-            "the house has without cooling (a cooling-only unit cannot warm it)"
-        )
     return text
+
+
+def _own_discomfort(result, row: dict) -> str:
+    """How much of a controller's discomfort is its own, when the house is cold without
+    cooling (else nothing)."""
+    free = getattr(result, "free_floating", None)
+    if free is None or free.discomfort_cold <= 0.0:
+        return ""
+    return (
+        f", {ranking_discomfort(row):.1f} K h of it the cooling's own (the rest is the "
+        f"{free.discomfort_cold:.1f} K h below the band the house has without cooling, which a "
+        "cooling-only unit cannot warm)"
+    )
 
 
 def _times(wall_time, compute_time) -> str:
