@@ -77,6 +77,14 @@ def _saving(kpi_table, cid, reference) -> float | None:
     return 100.0 * (ranking_energy(kpi_table[cid]) - ref) / ref if ref > 0 else None
 
 
+def _compared(change_pct: float, noun: str, other: str) -> str:
+    """A relative energy change in words: ``17 % less energy than X``, ``4 % more than X``,
+    ``about as much as X``."""
+    if round(change_pct) == 0:
+        return f"about as much {noun}as {other}"
+    return f"{abs(change_pct):.0f} % {'less' if change_pct < 0 else 'more'} {noun}than {other}"
+
+
 def render_report(
     result,
     figures: dict[str, bytes],
@@ -153,10 +161,10 @@ def render_report(
         vs_pi = _saving(table, best, reference)
         vs_onoff = _saving(table, best, thermostat)
         clauses = []
-        if vs_onoff is not None:
-            clauses.append(f"{-vs_onoff:.0f} % less energy than On-Off")
+        if vs_onoff is not None and best != thermostat:
+            clauses.append(_compared(vs_onoff, "energy ", "On-Off"))
         if vs_pi is not None and best != reference:
-            clauses.append(f"{-vs_pi:.0f} % less than PI with hysteresis")
+            clauses.append(_compared(vs_pi, "", "PI with hysteresis"))
         parts.append(
             f'<p class="lead"><b>Recommendation: {esc(best)}.</b> Over the period it used '
             f"{ranking_energy(k):.1f} kWh, counting the heat it left in the house over the "
