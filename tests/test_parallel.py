@@ -59,3 +59,26 @@ def test_background_raises_the_first_error_after_all_jobs(workers, tmp_path):
             pool.wait()
         pool.submit(_square, 4)  # the pool goes on after a failed wait
         assert pool.wait() == [16]
+
+
+def _sleep_then_write(path):
+    import time
+    from pathlib import Path
+
+    time.sleep(0.3)
+    Path(path).write_text("done")
+
+
+def test_stop_waits_for_the_running_job_and_drops_the_queued(tmp_path):
+    """What write_benchmark relies on before it removes its staging folder: once stop()
+    returns, no job is writing any more."""
+    pool = Background(1)
+    pool.submit(_sleep_then_write, tmp_path / "first")
+    for i in range(5):
+        pool.submit(_sleep_then_write, tmp_path / f"queued-{i}")
+    pool.stop()
+    assert (tmp_path / "first").read_text() == "done"
+    ran = list(tmp_path.glob("queued-*"))
+    assert all(path.read_text() == "done" for path in ran)  # none left half written
+    assert len(ran) < 5  # the queue was dropped, not run to its end
+    pool.stop()  # idempotent

@@ -69,7 +69,11 @@ def fork_map(
         context = multiprocessing.get_context("fork")
         with ProcessPoolExecutor(n, mp_context=context) as pool:
             futures = [pool.submit(_call, item) for item in items]
-            errors = [f.exception() for f in futures]
+            try:
+                errors = [f.exception() for f in futures]
+            except BaseException:  # interrupted: the items not started are dropped
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
         for error in errors:
             if error is not None:
                 raise error
@@ -193,9 +197,14 @@ class Background:
     def __enter__(self) -> Background:
         return self
 
-    def __exit__(self, *exc_info: Any) -> None:
+    def stop(self) -> None:
+        """Drop the jobs not started and wait for the running ones to end (also on leaving
+        the ``with`` block); jobs submitted afterwards run here, at :meth:`wait`."""
         with self._lock:
             self._queue.clear()
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+    def __exit__(self, *exc_info: Any) -> None:
+        self.stop()

@@ -268,6 +268,8 @@ def write_benchmark(
         io.write_atomic(staging / "report.html", page)
         return folder.commit(last="report.html")
     finally:
+        if early is not None:  # no job may still be writing into the staging folder
+            early.pool.stop()
         folder.close()
 
 
