@@ -456,6 +456,9 @@ INTERRUPTED = {
     "simulate": (["simulate", "--speed", "0.5", "--dt", "0.5"], "simulate: "),
     "benchmark": (["benchmark", "--controllers", "on-off,pi-hysteresis,mpc"],
                   "identification (study) done"),
+    # After the last run: while the figure worker and this process write the files.
+    "benchmark-files": (["benchmark", "--controllers", "on-off,pi-hysteresis,mpc"],
+                        "benchmark: mpc done"),
     "identify": (["identify", "--sample-time", "60"], "excitation run started"),
     "validate": (["validate"], "validate: started"),
 }  # fmt: skip
