@@ -284,3 +284,26 @@ def test_closed_loop_log_and_timeseries(runs):
     np.testing.assert_array_equal(held[:, 0], log["command"].to_numpy())
     summary = run.summary()
     assert summary["solve_time_us_p99"] >= summary["solve_time_us_p50"] > 0
+
+
+def test_noisy_forecast_errors_are_the_ar1_recursion_written_out():
+    """The vectorised errors equal e_k = phi e_(k-1) + w_k computed step by step from the same
+    draws, bit for bit, and a horizon of 0 draws nothing (the next issue is unchanged)."""
+    weather = tirana_2023_07()
+    step, horizon, rmse = 900.0, 48, 0.7
+    provider = NoisyForecast(weather, rmse, seed=5)
+    truth = PerfectForecast(weather)
+    rng = np.random.default_rng(5)
+    phi = np.exp(-step / (3 * 3600.0))
+    for issue in range(6):
+        t = issue * step
+        if issue == 2:  # a controller that looks at now only
+            now = provider(t, step, 0)
+            np.testing.assert_array_equal(now.temp_out, truth(t, step, 0).temp_out)
+            continue
+        shocks = rng.standard_normal(horizon) * rmse * np.sqrt(1.0 - phi * phi)
+        error = [0.0]
+        for k in range(1, horizon + 1):
+            error.append(phi * error[-1] + shocks[k - 1])
+        expected = truth(t, step, horizon).temp_out + np.array(error)
+        np.testing.assert_array_equal(provider(t, step, horizon).temp_out, expected)

@@ -19,7 +19,7 @@ Estimation minimises the one-step prediction errors on the samples where every r
 exists (from sample ``n`` on), with a QR factorisation of the column-scaled regressor matrix
 (never the normal equations, whose condition number is the square of the regressors').
 
-Prediction and simulation are vectorised (:func:`hvaclab.ident.filters.all_pole`, equal to
+Prediction and simulation are vectorised (:func:`hvaclab.model.filters.all_pole`, equal to
 :func:`scipy.signal.lfilter`'s all-pole filter); the k-step
 predictor uses the exact filters :math:`\hat y(t|t-k) = F_k B u(t) + (1 - F_k A) y(t)` with
 :math:`F_k` the first ``k`` terms of the impulse response of :math:`1/A` (Ljung 1999, 3.2).
@@ -42,7 +42,7 @@ import scipy.linalg
 
 from hvaclab.errors import ConfigError, DataError, HvaclabError
 from hvaclab.ident import metrics
-from hvaclab.ident.filters import all_pole
+from hvaclab.model.filters import all_pole
 from hvaclab.model.statespace import as_inputs as _as_inputs
 from hvaclab.model.statespace import check_finite as _check_finite
 

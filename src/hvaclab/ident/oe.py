@@ -32,7 +32,7 @@ import scipy.optimize
 from hvaclab.errors import DataError
 from hvaclab.ident import metrics
 from hvaclab.ident.arx import ArxModel, _as_records, _horizon
-from hvaclab.ident.filters import all_pole
+from hvaclab.model.filters import all_pole
 
 __all__ = ["OutputErrorModel"]
 
@@ -97,7 +97,7 @@ class OutputErrorModel(ArxModel):
         Exact Jacobian of :meth:`_sim_residuals`: with the initial conditions fixed,
         :math:`F(q)\,\partial\hat y/\partial f_i = -q^{-i}\hat y` and
         :math:`F(q)\,\partial\hat y/\partial b_{j,i} = q^{-n_{k,j}-i+1} u_j`, all columns
-        filtered by :math:`1/F(q)` in one call (:func:`~hvaclab.ident.filters.all_pole`).
+        filtered by :math:`1/F(q)` in one call (:func:`~hvaclab.model.filters.all_pole`).
         """
         n, na = self.n_lags_, len(self.a_)
         n_total = y.shape[0]

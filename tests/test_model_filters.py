@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from hvaclab.ident.filters import all_pole
+from hvaclab.model.filters import all_pole
 
 
 @pytest.mark.parametrize("na", [1, 2, 3, 5])
