@@ -274,9 +274,11 @@ def test_runs_in_parallel_give_the_serial_results():
         assert ta.equals(tb)
 
 
-def test_files_started_during_the_run_equal_those_written_after(tmp_path):
+@pytest.mark.parametrize("fmt, resample", [("csv", None), ("parquet", 60.0)])
+def test_files_started_during_the_run_equal_those_written_after(fmt, resample, tmp_path):
     """EarlyFiles (each controller's figure and series drawn while the next one runs, as
-    ``hvaclab benchmark`` does) writes the files write_benchmark alone writes, byte for byte."""
+    ``hvaclab benchmark`` does) writes the files write_benchmark alone writes, byte for byte,
+    at the plant step as CSV and resampled as Parquet."""
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.io import OutputFolder
     from hvaclab.parallel import Background
@@ -287,15 +289,20 @@ def test_files_started_during_the_run_equal_those_written_after(tmp_path):
     ids = ["on-off", "mpc"]
     folder = OutputFolder(tmp_path / "early", "benchmark").open()
     with Background(initializer=start_figure_worker) as pool:
-        early = EarlyFiles(folder.staging, pool, band=ComfortBand(24.0, 27.0), warmup_hours=6.0)
+        early = EarlyFiles(folder.staging, pool, band=ComfortBand(24.0, 27.0), warmup_hours=6.0,
+                           timeseries_format=fmt)  # fmt: skip
         early.weather(weather)
         result = run_benchmark(
-            weather, controllers=ids, warmup_hours=6.0,
+            weather, controllers=ids, warmup_hours=6.0, resample_step=resample,
             on_study=lambda study: early.identification(study, weather), on_run=early.run,
         )  # fmt: skip
-        assert {p.name for p in early.paths} >= {"weather.png", "run-mpc.png", "mpc.csv"}
-        write_benchmark(result, folder, early=early)
-    write_benchmark(result, tmp_path / "after")
-    for name in ("weather.png", "identification.png", "run-on-off.png", "run-mpc.png",
-                 "comparison.png", "timeseries/on-off.csv", "timeseries/mpc.csv"):  # fmt: skip
+        assert {p.name for p in early.paths} >= {"weather.png", "run-mpc.png", f"mpc.{fmt}"}
+        with pytest.raises(ValueError, match="OutputFolder"):  # not where they were started
+            write_benchmark(result, tmp_path / "elsewhere", early=early)
+        write_benchmark(result, folder, early=early, timeseries_format=fmt)
+    write_benchmark(result, tmp_path / "after", timeseries_format=fmt)
+    names = ["weather.png", "identification.png", "run-on-off.png", "run-mpc.png",
+             "comparison.png", f"timeseries/on-off.{fmt}", f"timeseries/mpc.{fmt}"]  # fmt: skip
+    for name in names:
         assert (tmp_path / "early" / name).read_bytes() == (tmp_path / "after" / name).read_bytes()
+    assert not (tmp_path / "elsewhere").exists()

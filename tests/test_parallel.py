@@ -82,3 +82,39 @@ def test_stop_waits_for_the_running_job_and_drops_the_queued(tmp_path):
     assert all(path.read_text() == "done" for path in ran)  # none left half written
     assert len(ran) < 5  # the queue was dropped, not run to its end
     pool.stop()  # idempotent
+
+
+def _kill_own_process(_):
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+@pytest.mark.parametrize("here", [True, False])
+def test_a_worker_that_dies_is_an_error_not_a_hang(here, tmp_path):
+    """A worker killed under a job (out of memory, say) fails that job with the pool's
+    BrokenProcessPool; the jobs queued behind it run here, and wait() returns (in a thread,
+    so that a regression fails the test instead of hanging the suite)."""
+    import threading
+    from concurrent.futures.process import BrokenProcessPool
+
+    outcome = {}
+    with Background(1) as pool:
+        pool.submit(_square, 2)
+        pool.submit(_kill_own_process, None)
+        for i in range(4):
+            pool.submit(_sleep_then_write, tmp_path / f"after-{i}")
+
+        def wait():
+            try:
+                outcome["result"] = pool.wait(here=here)
+            except BaseException as exc:  # the outcome under test
+                outcome["error"] = exc
+
+        waiter = threading.Thread(target=wait, daemon=True)
+        waiter.start()
+        waiter.join(60.0)
+        assert not waiter.is_alive(), "wait() hung after its worker died"
+    assert isinstance(outcome.get("error"), BrokenProcessPool)
+    # Every job queued behind the dead worker was still run (here), none lost.
+    assert sorted(p.name for p in tmp_path.glob("after-*")) == [f"after-{i}" for i in range(4)]

@@ -802,7 +802,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     from rich.table import Table
     from rich.text import Text
 
-    from hvaclab.bench.ranking import draws, recommend
+    from hvaclab.bench.ranking import LIMIT_HOURS, draws, recommend
 
     table_data = result.kpi_table()
     limit = result.comfort_limit(max_discomfort)
@@ -814,10 +814,14 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         f"{result.warmup_hours:g} h warm-up ({result.warmup_weather}); comfort {band}"
     )
     table = Table(title=Text(title))
+    free = result.free_floating
+    cold_alone = free is not None and free.discomfort_cold > 0.0  # then "own" differs
     columns = (
         ("controller", None), ("energy [kWh]", "energy_elec"),
         ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
-        ("discomfort [K h]", "discomfort"), ("mean T_in [°C]", "temp_in_mean"),
+        ("discomfort [K h]", "discomfort"),
+        *((("own [K h]", "discomfort_attributable"),) if cold_alone else ()),
+        ("mean T_in [°C]", "temp_in_mean"),
         ("starts", "compressor_starts"), ("peak [kW]", "power_elec_peak_15min"),
     )  # fmt: skip
     width = max((len(c) for c in table_data), default=10) + 2  # ids are never cut
@@ -833,14 +837,17 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         table.add_row(Text(cid + mark), *(Text(c) for c in cells))
     console = _console()
     console.print(table)
-    free = result.free_floating
     counted = (
-        f" (below the band: beyond the {free.discomfort_cold:.1f} K h of the house without "
-        "cooling)"
-        if free is not None and free.discomfort_cold > 0.0
+        f" of its own (below the band: beyond the {free.discomfort_cold:.1f} K h of the house "
+        "without cooling)"
+        if cold_alone and free is not None
         else ""
     )
-    per = "" if abs(wx.duration / 3600 - 48.0) < 1e-9 else f" ({max_discomfort:g} K h per 48 h)"
+    per = (
+        ""
+        if abs(wx.duration / 3600 - LIMIT_HOURS) < 1e-9
+        else f" ({max_discomfort:g} K h per {LIMIT_HOURS:g} h)"
+    )
     if best is not None:
         rule = f"least corrected energy with discomfort <= {limit:.3g} K h{per}{counted}"
         tied = draws(table_data, limit)

@@ -116,6 +116,7 @@ class Background:
             self._pool = ProcessPoolExecutor(workers, mp_context=context, initializer=initializer)
         self._slots = workers if self._pool is not None else 0
         self._lock = threading.Lock()
+        self._broken = False
         self._queue: collections.deque[int] = collections.deque()  # jobs not yet started
         self._jobs: list[bytes | None] = []  # each job pickled when it was submitted
         self._outcomes: dict[int, Future] = {}
@@ -135,30 +136,37 @@ class Background:
         self._feed()
 
     def _feed(self, done: Future | None = None) -> None:
-        """Hand queued jobs to free workers (also each job's done-callback)."""
+        """Hand queued jobs to free workers (also each job's done-callback). A pool that can no
+        longer take jobs (its worker died) leaves the rest to this process, at :meth:`wait`."""
+        started = []
         with self._lock:
             if done is not None:
                 self._slots += 1
-            while self._pool is not None and self._slots > 0 and self._queue:
-                index = self._queue.popleft()
+            while self._pool is not None and not self._broken and self._slots > 0 and self._queue:
+                index = self._queue[0]
+                job = self._jobs[index]
+                assert job is not None  # queued jobs keep their data
+                try:
+                    future = self._pool.submit(_run_pickled, job)
+                except Exception:  # BrokenProcessPool, or shut down: the job stays queued
+                    self._broken = True
+                    break
+                self._queue.popleft()
+                self._jobs[index] = None  # its data held only until it runs
                 self._slots -= 1
-                future = self._pool.submit(_run_pickled, self._take(index))
                 self._outcomes[index] = future
-                future.add_done_callback(self._feed)
-
-    def _take(self, index: int) -> bytes:
-        """A queued job, its reference dropped here: a job's data (a season's time series)
-        is held only until the job has run."""
-        job = self._jobs[index]
-        assert job is not None  # each job is taken once
-        self._jobs[index] = None
-        return job
+                started.append(future)
+        for future in started:  # outside the lock: a future already done calls back at once
+            future.add_done_callback(self._feed)
 
     def _here(self, index: int) -> Future:
         """Run a job in this process; its outcome as a finished future."""
+        job = self._jobs[index]
+        assert job is not None  # each job is taken once
+        self._jobs[index] = None
         outcome: Future = Future()
         try:
-            outcome.set_result(_run_pickled(self._take(index)))
+            outcome.set_result(_run_pickled(job))
         except Exception as exc:
             outcome.set_exception(exc)
         return outcome
@@ -166,7 +174,8 @@ class Background:
     def wait(self, here: bool = True) -> list[Any]:
         """
         The results of every job submitted, in order, once all have ended; the first job
-        (in order) that failed raises its error here.
+        (in order) that failed raises its error here (a job whose worker died: the pool's
+        ``BrokenProcessPool``; the jobs queued behind it then run here).
 
         Parameters
         ----------
@@ -175,17 +184,20 @@ class Background:
             workers take theirs; False leaves them to the workers (a process that already
             holds much memory keeps its peak).
         """
-        while here or self._pool is None:
+        while True:
             with self._lock:
                 if not self._queue:
                     break
-                index = self._queue.pop() if self._pool is not None else self._queue.popleft()
+                inline = self._pool is None or self._broken
+                index = None
+                if inline:
+                    index = self._queue.popleft()
+                elif here:
+                    index = self._queue.pop()
+            if index is None:  # left to the workers: each handed on as one ends
+                time.sleep(0.01)
+                continue
             self._outcomes[index] = self._here(index)
-        while True:  # the jobs left to the workers: each handed on as one ends
-            with self._lock:
-                if not self._queue:
-                    break
-            time.sleep(0.01)
         outcomes = [self._outcomes[i] for i in range(len(self._jobs))]
         errors = [outcome.exception() for outcome in outcomes]
         self._jobs, self._outcomes = [], {}
@@ -199,9 +211,11 @@ class Background:
 
     def stop(self) -> None:
         """Drop the jobs not started and wait for the running ones to end (also on leaving
-        the ``with`` block); jobs submitted afterwards run here, at :meth:`wait`."""
+        the ``with`` block); their outcomes are dropped too, and jobs submitted afterwards run
+        here, at :meth:`wait`."""
         with self._lock:
             self._queue.clear()
+            self._jobs, self._outcomes = [], {}
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None

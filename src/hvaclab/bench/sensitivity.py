@@ -38,7 +38,7 @@ class Sensitivity:
     reference controller [%], ``discomfort_air`` and ``discomfort_operative`` [K h]."""
     recommended: pd.DataFrame
     """One row per (band, basis, corrected): the recommended controller (None when none stays
-    within the limit) and the limit [K h]."""
+    within the limit) and the limit over the period [K h]."""
     reference: str
     """The controller the savings are measured against."""
 
@@ -67,8 +67,8 @@ def ranking_sensitivity(
         As for :func:`~hvaclab.bench.benchmark.run_benchmark` (the config's own band is
         replaced by each of :data:`BANDS`).
     max_discomfort : float, default 0.5
-        The recommendation's limit per 48 h of period (the ``max_discomfort`` column: over
-        the period). [K h]
+        The recommendation's limit per 48 h of period (the ``limit`` column: over the
+        period). [K h]
     designs : dict, optional
         Designs to share (for example a benchmark's ``result.designs``); designed once here
         otherwise.
@@ -142,7 +142,7 @@ def ranking_sensitivity(
                         "basis": basis,
                         "corrected": corrected,
                         "recommended": recommend(view, limit),
-                        "max_discomfort": limit,
+                        "limit": limit,
                     }
                 )
         if progress is not None:

@@ -206,14 +206,21 @@ def write_benchmark(
     timeseries_format : {"csv", "parquet"}, default "csv"
         Format of ``timeseries/<id>``.
     early : EarlyFiles, optional
-        The files already started while the benchmark ran (in ``out``'s staging folder); the
-        others are handed to its pool, and every one is waited for here.
+        The files already started while the benchmark ran, in the staging folder of ``out``
+        (then the :class:`~hvaclab.io.OutputFolder` they were started in); the others are
+        written here by forked workers, and every one is waited for before the commit.
 
     Returns
     -------
     list of Path
         The files written, ``report.html`` last.
     """
+    started_in = out.staging if isinstance(out, io.OutputFolder) else None
+    if early is not None and early.staging != started_in:
+        raise ValueError(
+            f"the early files were started in {early.staging}: pass the OutputFolder whose "
+            "staging folder that is"
+        )
     folder = out if isinstance(out, io.OutputFolder) else io.OutputFolder(out, "benchmark")
     if folder.staging == folder.out:
         folder.open()
@@ -268,9 +275,11 @@ def write_benchmark(
         io.write_atomic(staging / "report.html", page)
         return folder.commit(last="report.html")
     finally:
-        if early is not None:  # no job may still be writing into the staging folder
-            early.pool.stop()
-        folder.close()
+        try:
+            if early is not None:  # no job may still be writing into the staging folder
+                early.pool.stop()
+        finally:
+            folder.close()
 
 
 def weather_job(staging: Path, weather) -> dict[Path, Callable[[Path], Any]]:

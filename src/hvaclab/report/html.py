@@ -38,7 +38,7 @@ TABLE_KPIS = (
     ("solve_time_us_p99", "step p99"),
 )
 #: Units of the table's columns: the KPIs' and the end-state correction's.
-_UNITS = {**KPI_UNITS, **END_STATE_UNITS}
+_UNITS = {**KPI_UNITS, **END_STATE_UNITS, "discomfort_attributable": "K h"}
 
 _STYLE = """
 body { font-family: -apple-system, "Segoe UI", Roboto, Helvetica, Arial, sans-serif;
@@ -197,15 +197,19 @@ def render_report(
             + ". Widen the limit (<code>--max-discomfort</code>) or compare other "
             "controllers.</p>"
         )
-    # KPI table.
+    # KPI table (with each controller's own discomfort where the house is cold on its own).
+    columns = list(TABLE_KPIS)
+    if _cold_without_cooling(result):
+        at = [key for key, _ in columns].index("discomfort") + 1
+        columns.insert(at, ("discomfort_attributable", "own discomfort"))
     head = "".join(
         f"<th>{esc(label)}<br><span class='note'>[{esc(_UNITS.get(key, ''))}]</span></th>"
-        for key, label in TABLE_KPIS
+        for key, label in columns
     )
     rows = []
     for cid, k in table.items():
         cls = ' class="best"' if cid == best else ""
-        cells = "".join(f"<td>{_fmt(k.get(key))}</td>" for key, _ in TABLE_KPIS)
+        cells = "".join(f"<td>{_fmt(k.get(key))}</td>" for key, _ in columns)
         rows.append(f"<tr{cls}><td>{esc(cid)}</td>{cells}</tr>")
     parts += ["<h2>Results</h2>", f"<table><tr><th>controller</th>{head}</tr>",
               *rows, "</table>"]  # fmt: skip
@@ -281,16 +285,23 @@ def _limit_text(result, max_discomfort: float) -> str:
     return text
 
 
+def _cold_without_cooling(result) -> bool:
+    """Whether the house falls below the band without cooling (then a controller's own
+    discomfort differs from all of it)."""
+    free = getattr(result, "free_floating", None)
+    return free is not None and free.discomfort_cold > 0.0
+
+
 def _own_discomfort(result, row: dict) -> str:
     """How much of a controller's discomfort is its own, when the house is cold without
     cooling (else nothing)."""
-    free = getattr(result, "free_floating", None)
-    if free is None or free.discomfort_cold <= 0.0:
+    if not _cold_without_cooling(result):
         return ""
+    own = ranking_discomfort(row)
     return (
-        f", {ranking_discomfort(row):.1f} K h of it the cooling's own (the rest is the "
-        f"{free.discomfort_cold:.1f} K h below the band the house has without cooling, which a "
-        "cooling-only unit cannot warm)"
+        f", {own:.1f} K h of it the cooling's own (the other {row['discomfort'] - own:.1f} K h "
+        "are below the band, where the house is without cooling too: a cooling-only unit "
+        "cannot warm it)"
     )
 
 
