@@ -37,3 +37,11 @@ def test_leading_coefficient_normalised_as_lfilter():
 def test_impulse_response_of_first_order():
     impulse = np.eye(1, 6)[0]
     assert np.allclose(all_pole([1.0, -0.5], impulse), 0.5 ** np.arange(6))
+
+
+def test_a_wrong_initial_state_or_leading_zero_is_refused():
+    x = np.ones((10, 3))
+    with pytest.raises(ValueError, match="zi"):
+        all_pole([1.0, -0.5, 0.1], x, zi=np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="leading"):
+        all_pole([0.0, 1.0], x)

@@ -47,6 +47,8 @@ def all_pole(a_poly, x, zi=None) -> np.ndarray:
     """
     a = np.asarray(a_poly, dtype=float)
     x = np.asarray(x, dtype=float)
+    if a.ndim != 1 or a.size == 0 or a[0] == 0.0:
+        raise ValueError("a_poly must be a non-empty vector with a non-zero leading coefficient")
     if a[0] != 1.0:  # as lfilter: both polynomials divided by a_0
         x = x * (1.0 / a[0])
         a = a / a[0]
@@ -55,7 +57,10 @@ def all_pole(a_poly, x, zi=None) -> np.ndarray:
     columns = x.reshape(x.shape[0], -1)
     z = np.zeros((a.size - 1, columns.shape[1]))
     if zi is not None:
-        z[:] = np.asarray(zi, dtype=float).reshape(a.size - 1, -1)
+        zi = np.asarray(zi, dtype=float)
+        if zi.shape not in ((a.size - 1,), (a.size - 1, 1), z.shape):
+            raise ValueError(f"zi of shape {zi.shape}: expected ({a.size - 1},) or {z.shape}")
+        z[:] = zi.reshape(a.size - 1, -1)
     y = np.empty_like(columns)
     _all_pole(a, np.ascontiguousarray(columns), z, y)
     return y.reshape(x.shape)
