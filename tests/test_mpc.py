@@ -172,30 +172,6 @@ def test_solver_failure_holds_the_last_move(model, monkeypatch, fast):
     assert mpc.info()["slack"] == 0.0
 
 
-class _Twin(Controller):
-    """Steps a fast and a reference MPC on the same observations and forecasts; the loop
-    applies the reference's command."""
-
-    def __init__(self, fast: MPC, reference: MPC):
-        self.fast, self.reference = fast, reference
-        self.id, self.sample_time, self.horizon = fast.id, fast.sample_time, fast.horizon
-        self.steps: list[tuple[float, dict, float, dict]] = []
-
-    def reset(self, *, seed=None):
-        self.fast.reset(seed=seed)
-        self.reference.reset(seed=seed)
-        self.steps.clear()
-
-    def step(self, observation, forecast):
-        u_ref = self.reference.step(observation, forecast)
-        u_fast = self.fast.step(observation, forecast)
-        self.steps.append((u_fast, self.fast.info(), u_ref, self.reference.info()))
-        return u_ref
-
-    def info(self):
-        return self.reference.info()
-
-
 @needs_numba
 @pytest.mark.parametrize(
     ("changes", "gradient"),
@@ -207,14 +183,14 @@ class _Twin(Controller):
     ],
     ids=["table-3", "gradient-wrapper", "m-3", "no-band"],
 )
-def test_the_fast_step_equals_the_reference_over_a_closed_loop(model, changes, gradient):
+def test_the_fast_step_equals_the_reference_over_a_closed_loop(model, changes, gradient, lockstep):
     # 48 h on the default plant, both MPCs fed the same observations and forecasts (with the
     # gradient rule's overrides: applied commands the MPC did not choose), then short and
     # strided forecasts. Commands and every info signal but the wall time agree to 1e-9.
     s = dataclasses.replace(MpcSettings(), **changes)
     fast, reference = MPC(model, s), MPC(model, s, fast=False)
     assert fast.fast and not reference.fast
-    twin = _Twin(fast, reference)
+    twin = lockstep(fast, reference)
     run_closed_loop(GradientShutdown(twin) if gradient else twin)
     n_loop = len(twin.steps)
     assert n_loop == 288

@@ -12,7 +12,6 @@ import pytest
 
 from hvaclab import design
 from hvaclab.control import check_controller, make
-from hvaclab.control.base import Controller
 from hvaclab.control.economic import (
     COMPILED,
     EconomicModels,
@@ -141,32 +140,8 @@ def test_commands_are_semi_continuous_and_the_contract_holds(models):
     check_controller(make_economic(models))
 
 
-class _Twin(Controller):
-    """Steps a fast and a reference mpc-economic on the same observations and forecasts; the
-    loop applies the reference's command."""
-
-    def __init__(self, fast: EconomicMPC, reference: EconomicMPC):
-        self.fast, self.reference = fast, reference
-        self.id, self.sample_time, self.horizon = fast.id, fast.sample_time, fast.horizon
-        self.steps: list[tuple[float, dict, float, dict]] = []
-
-    def reset(self, *, seed=None):
-        self.fast.reset(seed=seed)
-        self.reference.reset(seed=seed)
-        self.steps.clear()
-
-    def step(self, observation, forecast):
-        u_ref = self.reference.step(observation, forecast)
-        u_fast = self.fast.step(observation, forecast)
-        self.steps.append((u_fast, self.fast.info(), u_ref, self.reference.info()))
-        return u_ref
-
-    def info(self):
-        return self.reference.info()
-
-
 @pytest.mark.skipif(not COMPILED, reason="numba is not installed")
-def test_the_fast_step_equals_the_reference_over_a_closed_loop(models):
+def test_the_fast_step_equals_the_reference_over_a_closed_loop(models, lockstep):
     # 48 h on the default plant, both fed the same observations and forecasts, then a short
     # forecast. Commands, QP status, nodes, prediction and discomfort agree to 1e-9; the plan's
     # energy, which includes the far relaxed blocks where the reused DAQP workspace's other
@@ -174,7 +149,7 @@ def test_the_fast_step_equals_the_reference_over_a_closed_loop(models):
     fast = EconomicMPC(models.model, models.power)
     reference = EconomicMPC(models.model, models.power, fast=False)
     assert fast.fast and not reference.fast
-    twin = _Twin(fast, reference)
+    twin = lockstep(fast, reference)
     run_closed_loop(twin)
     assert len(twin.steps) == 288
     temp_out = np.linspace(31.0, 24.0, 20)

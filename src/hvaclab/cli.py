@@ -815,7 +815,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     )
     table = Table(title=Text(title))
     free = result.free_floating
-    cold_alone = free is not None and free.discomfort_cold > 0.0  # then "own" differs
+    cold_alone = result.cold_without_cooling  # then a controller's "own" discomfort differs
     columns = (
         ("controller", None), ("energy [kWh]", "energy_elec"),
         ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
@@ -840,7 +840,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     counted = (
         f" of its own (below the band: beyond the {free.discomfort_cold:.1f} K h of the house "
         "without cooling)"
-        if cold_alone and free is not None
+        if free is not None and cold_alone
         else ""
     )
     per = (

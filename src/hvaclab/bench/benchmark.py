@@ -185,6 +185,12 @@ class BenchmarkResult:
             out[cid] = row
         return out
 
+    @property
+    def cold_without_cooling(self) -> bool:
+        """Whether the house falls below the band without cooling (then a controller's own
+        discomfort, ``discomfort_attributable``, is less than all of it)."""
+        return self.free_floating is not None and self.free_floating.discomfort_cold > 0.0
+
     def comfort_limit(self, max_discomfort: float) -> float:
         """The recommendation's limit over this period: ``max_discomfort`` per 48 h
         (:func:`~hvaclab.bench.ranking.comfort_limit`). [K h]"""
@@ -396,8 +402,7 @@ def run_benchmark(
     free_run = plant.run(0.0).since(warmup_s)
     free = kpis(free_run.timeseries, plant.dt, config.band)
     if resample_step is not None:
-        small = season.resample(free_run.timeseries, plant.dt, resample_step)
-        free_run = dataclasses.replace(free_run, timeseries=small, dt=resample_step)
+        free_run = season.resample_result(free_run, resample_step)
 
     def run_one(cid: str) -> dict[str, Any]:
         """One controller's run and everything computed from it at the plant step."""
@@ -421,10 +426,7 @@ def run_benchmark(
             out["monthly"] = season.monthly(ts, plant.dt, weather.start, config.band)
             out["weekly"] = season.weekly_energy(ts, plant.dt, weather.start)
         if resample_step is not None:  # the plant-step series is not kept (a season's is big)
-            small = season.resample(run.plant.timeseries, plant.dt, resample_step)
-            run = dataclasses.replace(
-                run, plant=dataclasses.replace(run.plant, timeseries=small, dt=resample_step)
-            )
+            run = dataclasses.replace(run, plant=season.resample_result(run.plant, resample_step))
         out["run"] = run
         return out
 

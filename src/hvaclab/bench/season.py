@@ -11,6 +11,7 @@ so energies integrate exactly as at the plant step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -42,6 +43,13 @@ MONTHLY_UNITS = {
     "power_elec_peak_15min": "kW",
     "temp_in_mean": "°C",
 }
+
+
+def resample_result(result, step: float):
+    """A plant result (:class:`~hvaclab.plant.plant.PlantResult`) with its time series
+    :func:`resample`-d from its own step to ``step``. [s]"""
+    small = resample(result.timeseries, result.dt, step)
+    return dataclasses.replace(result, timeseries=small, dt=step)
 
 
 def check_resample(step: float, dt: float) -> float:

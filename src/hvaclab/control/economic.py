@@ -55,7 +55,7 @@ from hvaclab.comfort import default_band
 from hvaclab.control.base import ComfortBand, Controller, check_positive, default_command_min
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
-from hvaclab.control.mpc import check_stable
+from hvaclab.control.mpc import DaqpWorkspace, check_stable
 from hvaclab.errors import ConfigError, ModelFileError
 from hvaclab.model.statespace import StateSpaceModel
 from hvaclab.units import SECONDS_PER_HOUR
@@ -259,7 +259,7 @@ class PowerModel:
         return cls(p0=p0, p1=p1, p2=p2, p3=p3, p4=p4, standby=standby)
 
 
-class EconomicMPC(Controller):
+class EconomicMPC(DaqpWorkspace, Controller):
     """
     Energy-minimising MPC with on/off decided by the optimiser (see the module notes).
 
@@ -426,25 +426,10 @@ class EconomicMPC(Controller):
         self._plan_args = (np.ascontiguousarray(self._su[0]), block_of, block_len, par)
         self._setup_solver()
 
-    def _setup_solver(self):
-        """The DAQP workspace of the fast path (each solve starts from the sense flags)."""
-        self._solver = daqp.Model()
-        flag, _ = self._solver.setup(
-            self._hessian, self._f, self._a_ineq, self._upper_now, self._lower_now,
-            self._sense.copy(),
-        )  # fmt: skip
-        if flag < 0:  # leave it to the reference, which reports DAQP's status at each step
-            self.fast = False
-
-    def __getstate__(self):  # the DAQP workspace does not pickle; it is set up again
-        state = self.__dict__.copy()
-        state.pop("_solver", None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        if self.fast:
-            self._setup_solver()
+    def _qp_arrays(self) -> tuple:
+        """The fast path's DAQP workspace: each solve starts from the sense flags."""
+        return (self._hessian, self._f, self._a_ineq, self._upper_now, self._lower_now,
+                self._sense.copy())  # fmt: skip
 
     def reset(self, *, seed=None):
         self._estimator.reset()

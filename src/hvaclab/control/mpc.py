@@ -186,7 +186,37 @@ class MpcSettings:
             raise ConfigError("mpc weights are all zero: the problem has no objective")
 
 
-class MPC(Controller):
+class DaqpWorkspace:
+    """
+    An MPC's fast path solves on one DAQP workspace, set up once from :meth:`_qp_arrays`
+    (``H, f, A, upper, lower, sense``) and re-solved; the workspace does not pickle, so an
+    unpickled controller sets it up again. A setup DAQP refuses leaves the controller on its
+    reference path (``fast = False``), which reports DAQP's status at each step.
+    """
+
+    fast: bool
+
+    def _qp_arrays(self) -> tuple:  # pragma: no cover - each MPC gives its own
+        raise NotImplementedError
+
+    def _setup_solver(self) -> None:
+        self._solver = daqp.Model()
+        flag, _ = self._solver.setup(*self._qp_arrays())
+        if flag < 0:
+            self.fast = False
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_solver", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        if self.fast:
+            self._setup_solver()
+
+
+class MPC(DaqpWorkspace, Controller):
     """
     Linear MPC of the indoor temperature on an identified model (see the module notes).
 
@@ -310,24 +340,10 @@ class MPC(Controller):
         self._cold = np.zeros(self._lower.size, dtype=np.int32)
         self._setup_solver()
 
-    def _setup_solver(self):
-        """The DAQP workspace of the fast path (it holds no state between solves)."""
-        self._solver = daqp.Model()
-        flag, _ = self._solver.setup(
-            self._hessian, self._f, self._a_ineq, self._upper_now, self._lower, self._cold.copy()
-        )
-        if flag < 0:  # leave it to the reference, which reports DAQP's status at each step
-            self.fast = False
-
-    def __getstate__(self):  # the DAQP workspace does not pickle; it is set up again
-        state = self.__dict__.copy()
-        state.pop("_solver", None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        if self.fast:
-            self._setup_solver()
+    def _qp_arrays(self) -> tuple:
+        """The fast path's DAQP workspace holds no state between solves."""
+        return (self._hessian, self._f, self._a_ineq, self._upper_now, self._lower,
+                self._cold.copy())  # fmt: skip
 
     def _build_estimator(self):
         s = self.settings

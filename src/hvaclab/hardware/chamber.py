@@ -45,7 +45,7 @@ import numpy as np
 
 from hvaclab.errors import ConfigError
 from hvaclab.hardware.link import ModbusLink, UnitError
-from hvaclab.hardware.registers import Register, RegisterMap, _keys, _number, _register
+from hvaclab.hardware.registers import Register, RegisterMap, _keys, _number, _table
 from hvaclab.io import read_toml
 
 #: Holding and input registers a chamber map may name.
@@ -80,22 +80,6 @@ class ChamberMap:
         return self.registers.name
 
 
-def _table(values: Any, names: Mapping[str, str], section: str, path: str) -> dict[str, Register]:
-    if not isinstance(values, Mapping):
-        raise ConfigError(f"{path}: [{section}] must be a table")
-    unknown = sorted(set(values) - set(names))
-    if unknown:
-        raise ConfigError(
-            f"{path}: [{section}] unknown register(s) {unknown}; expected some of "
-            f"{', '.join(names)}"
-        )
-    return {
-        n: _register(n, {"critical": False, **v} if isinstance(v, Mapping) else v,
-                     f"{path}: {section}.{n}")
-        for n, v in values.items()
-    }  # fmt: skip
-
-
 def parse_chamber_map(data: Mapping[str, Any], source: str = "chamber map") -> ChamberMap:
     """A chamber map from a parsed TOML document (see the module's docstring)."""
     path = source
@@ -118,8 +102,10 @@ def parse_chamber_map(data: Mapping[str, Any], source: str = "chamber map") -> C
     name = head.get("name", "chamber")
     if not isinstance(name, str):
         raise ConfigError(f"{path}: chamber.name must be a string")
-    holding = _table(data.get("holding", {}), CHAMBER_HOLDING, "holding", path)
-    inputs = _table(data.get("input", {}), CHAMBER_INPUT, "input", path)
+    # A chamber register is not critical (the unit stopped if it fails) unless the map says so.
+    chamber = {"critical": False}
+    holding = _table(data.get("holding", {}), CHAMBER_HOLDING, "holding", path, chamber)
+    inputs = _table(data.get("input", {}), CHAMBER_INPUT, "input", path, chamber)
     if "temp_setpoint" not in holding:
         raise ConfigError(f"{path}: [holding] needs temp_setpoint (the chamber's set-point)")
     stop = head.get("stop_setpoint")

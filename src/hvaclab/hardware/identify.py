@@ -51,9 +51,7 @@ from hvaclab.hardware.analysis import MAX_GAP
 from hvaclab.hardware.log import read_log
 from hvaclab.ident import metrics
 from hvaclab.ident.excitation import INPUTS
-from hvaclab.ident.pipeline import IdentificationResult
-from hvaclab.ident.search import order_search, select_structure, structure_rows
-from hvaclab.ident.statespace import stack_models
+from hvaclab.ident.pipeline import IdentificationResult, identify
 from hvaclab.io import write_frame_csv, write_json
 from hvaclab.model import save_model
 from hvaclab.plant.plant import Plant, PlantState
@@ -192,26 +190,9 @@ def identify_measured(
     defaults: na, nb 1..4, nk 0..2, the structure chosen by the test FIT of ``temp_in`` and
     ``power_elec``).
     """
-    ys = {name: data[name].to_numpy(dtype=float) for name in outputs}
-    inputs = data[list(INPUTS)].to_numpy(dtype=float)
-    table = order_search(ys, inputs, na=range(1, 5), nb=range(1, 5), nk=range(0, 3),
-                         train_fraction=train_fraction, input_names=INPUTS,
-                         estimator=estimator)  # fmt: skip
-    choice = select_structure(table, ("temp_in", "power_elec"))
-    n_train = int(table.attrs["n_train"])
-    structure = choice["selected"]
-    models = {name: structure.model(estimator).fit(y[:n_train], inputs[:n_train])
-              for name, y in ys.items()}  # fmt: skip
-    sample = float(np.median(np.diff(data.index.to_numpy())))
-    system = stack_models(models, sample_time=sample, input_names=INPUTS)
-    chosen = structure_rows(table, structure)
-    fit = {name: float(chosen.loc[chosen["output"] == name, "fit_sim_test"].iloc[0])
-           for name in outputs}  # fmt: skip
-    return IdentificationResult(
-        data=data, table=table, selected=structure, fpe_min=choice["fpe_min"],
-        naic_min=choice["naic_min"], models=models, system=system, fit_test_pct=fit,
-        n_train=n_train, signal=signal, estimator=estimator,
-    )  # fmt: skip
+    return identify(
+        data, signal=signal, train_fraction=train_fraction, estimator=estimator, outputs=outputs
+    )
 
 
 def model_fit(models: Mapping[str, Any], data: pd.DataFrame, n_train: int) -> dict[str, float]:

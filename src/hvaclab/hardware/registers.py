@@ -254,7 +254,12 @@ def _register(name: str, values: Any, where: str) -> Register:
     )  # fmt: skip
 
 
-def _table(values: Any, names: Mapping[str, str], section: str, path: str) -> dict[str, Register]:
+def _table(
+    values: Any, names: Mapping[str, str], section: str, path: str,
+    defaults: Mapping[str, Any] | None = None,
+) -> dict[str, Register]:  # fmt: skip
+    """One section's registers, checked: known names, valid entries (each table entry over
+    ``defaults``), no two sharing an address."""
     if not isinstance(values, Mapping):
         raise ConfigError(f"{path}: [{section}] must be a table")
     unknown = sorted(set(values) - set(names))
@@ -263,7 +268,12 @@ def _table(values: Any, names: Mapping[str, str], section: str, path: str) -> di
             f"{path}: [{section}] unknown register(s) {unknown}; expected some of "
             f"{', '.join(names)}"
         )
-    regs = {n: _register(n, v, f"{path}: {section}.{n}") for n, v in values.items()}
+    extra = dict(defaults or {})
+    regs = {
+        n: _register(n, {**extra, **v} if extra and isinstance(v, Mapping) else v,
+                     f"{path}: {section}.{n}")
+        for n, v in values.items()
+    }  # fmt: skip
     used: dict[int, str] = {}
     for reg in regs.values():
         for a in range(reg.address, reg.address + reg.width):

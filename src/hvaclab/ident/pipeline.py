@@ -5,6 +5,7 @@ out). :func:`hvaclab.design.identification` runs the excitation on a plant first
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,6 +96,7 @@ def identify(
     nk_min_per_input=None,
     priority=("temp_in", "power_elec"),
     estimator: str = "arx",
+    outputs: Sequence[str] = OUTPUTS,
 ) -> IdentificationResult:
     """
     Identify one MISO ARX model per output and the state-space model for control.
@@ -117,15 +119,17 @@ def identify(
         Equation error (the study's ARX) or output error
         (:class:`~hvaclab.ident.oe.OutputErrorModel`: the coefficients minimise the simulation
         error; slower, better over long horizons).
+    outputs : sequence of str, default OUTPUTS
+        The outputs to model (a real unit's log measures fewer than the plant).
 
     Returns
     -------
     IdentificationResult
     """
-    outputs = {name: data[name].to_numpy() for name in OUTPUTS}
-    inputs = data[list(INPUTS)].to_numpy()
+    ys = {name: data[name].to_numpy(dtype=float) for name in outputs}
+    inputs = data[list(INPUTS)].to_numpy(dtype=float)
     table = order_search(
-        outputs,
+        ys,
         inputs,
         na=na,
         nb=nb,
@@ -140,13 +144,13 @@ def identify(
     structure = choice["selected"]
     models: dict[str, ArxModel] = {
         name: structure.model(estimator).fit(y[:n_train], inputs[:n_train])
-        for name, y in outputs.items()
+        for name, y in ys.items()
     }
     sample = float(np.median(np.diff(data.index.to_numpy())))
     system = stack_models(models, sample_time=sample, input_names=INPUTS)
     chosen = structure_rows(table, structure)
     fit = {name: float(chosen.loc[chosen["output"] == name, "fit_sim_test"].iloc[0])
-           for name in OUTPUTS}  # fmt: skip
+           for name in outputs}  # fmt: skip
     return IdentificationResult(
         data=data,
         table=table,

@@ -199,7 +199,7 @@ def render_report(
         )
     # KPI table (with each controller's own discomfort where the house is cold on its own).
     columns = list(TABLE_KPIS)
-    if _cold_without_cooling(result):
+    if result.cold_without_cooling:
         at = [key for key, _ in columns].index("discomfort") + 1
         columns.insert(at, ("discomfort_attributable", "own discomfort"))
     head = "".join(
@@ -285,17 +285,10 @@ def _limit_text(result, max_discomfort: float) -> str:
     return text
 
 
-def _cold_without_cooling(result) -> bool:
-    """Whether the house falls below the band without cooling (then a controller's own
-    discomfort differs from all of it)."""
-    free = getattr(result, "free_floating", None)
-    return free is not None and free.discomfort_cold > 0.0
-
-
 def _own_discomfort(result, row: dict) -> str:
     """How much of a controller's discomfort is its own, when the house is cold without
     cooling (else nothing)."""
-    if not _cold_without_cooling(result):
+    if not result.cold_without_cooling:
         return ""
     own = ranking_discomfort(row)
     return (
