@@ -24,6 +24,7 @@ from hvaclab.bench.kpis import kpis
 from hvaclab.cli import main
 from hvaclab.comfort import default_band
 from hvaclab.control import make
+from hvaclab.errors import InputFileError
 from hvaclab.hardware.analysis import analyze_log
 from hvaclab.hardware.emulator import Emulator, EmulatorThread
 from hvaclab.hardware.link import ModbusLink
@@ -155,6 +156,15 @@ def _rows(log: Path):
     return read_log(log)["readings"]
 
 
+def _row_count(log: Path) -> int:
+    """Rows committed so far; 0 while the runtime has created the file but not yet its
+    tables (a log read in that instant is not an hvaclab log yet)."""
+    try:
+        return len(_rows(log))
+    except InputFileError:
+        return 0
+
+
 def _start_runtime(port: int, log: Path) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(SRC)}
     return subprocess.Popen(
@@ -170,7 +180,7 @@ def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path):
     log = tmp_path / "log.sqlite"
     with EmulatorThread(emu, port=port):
         first = _start_runtime(port, log)
-        wait_for(lambda: log.exists() and len(_rows(log)) > 300, 120, "rows from the first run")
+        wait_for(lambda: log.exists() and _row_count(log) > 300, 120, "rows from the first run")
         before = _rows(log)  # committed rows, read while it writes
         first.send_signal(signal.SIGKILL)
         first.wait(30)
