@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from hvaclab.control import Controller, ControllerSpec, register
-from hvaclab.control.base import check_positive, default_command_min
+from hvaclab.control.base import default_command_min
 from hvaclab.model import StateSpaceModel
+from hvaclab.ranges import check_positive
 
 
 class PreviewThermostat(Controller):

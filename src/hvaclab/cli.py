@@ -171,7 +171,6 @@ def simulate(
     timeseries.csv, summary.json and simulate.png to --out.
     """
     from hvaclab import io
-    from hvaclab.bench.benchmark import check_step
     from hvaclab.bench.kpis import KPI_UNITS, kpis, short_cycling, stored_heat_change
     from hvaclab.bench.provenance import controller_settings, model_order, provenance
     from hvaclab.comfort import comfort_definition, default_band
@@ -179,6 +178,7 @@ def simulate(
     from hvaclab.design import design as run_design
     from hvaclab.errors import CommandError
     from hvaclab.plant.plant import Plant, check_command
+    from hvaclab.ranges import check_step
     from hvaclab.sim import forecast_provider, run_closed_loop
     from hvaclab.units import SECONDS_PER_HOUR
     from hvaclab.weather import load_weather
@@ -358,7 +358,7 @@ def benchmark(
     """
     from rich.progress import Progress
 
-    from hvaclab.bench.benchmark import check_step, check_warmup, parse_controllers, run_benchmark
+    from hvaclab.bench.benchmark import parse_controllers, run_benchmark
     from hvaclab.bench.config import BenchmarkConfig, load_config
     from hvaclab.bench.sensitivity import ranking_sensitivity
     from hvaclab.comfort import comfort_definition
@@ -366,10 +366,10 @@ def benchmark(
     from hvaclab.control.registry import check_settings
     from hvaclab.parallel import Background
     from hvaclab.plant.house import HouseParams, house_preset
+    from hvaclab.ranges import check_resample, check_step, check_warmup
     from hvaclab.report.files import EarlyFiles, start_figure_worker, write_benchmark
-    from hvaclab.sim import forecast_provider
+    from hvaclab.sim.scenario import ForecastSpec
     from hvaclab.weather import load_weather
-    from hvaclab.weather.core import with_warmup
 
     # Every input is checked before any work starts or any file is written.
     out_dir = _out_dir(out, "benchmark")
@@ -393,12 +393,13 @@ def benchmark(
     if timeseries is not None and timeseries not in ("csv", "parquet"):
         raise ConfigError(f"--timeseries {timeseries!r}: expected csv or parquet")
     ts_format = timeseries or ("parquet" if long_run else "csv")
-    forecast_provider(forecast, wx, seed=seed)
     check_step(dt, wx.duration)
     if step is not None:
-        season.check_resample(step, dt)
+        check_resample(step, dt)
     check_warmup(warmup, dt)  # --warmup checked before any work
-    with_warmup(wx, warmup, source)
+    scenario = settings.scenario(wx, dt=dt, warmup_hours=warmup, warmup_source=source,
+                                 forecast=ForecastSpec.parse(forecast), seed=seed)  # fmt: skip
+    _ = scenario.warmup_weather  # the warm-up's weather, checked before any work
     if not (math.isfinite(max_discomfort) and max_discomfort >= 0.0):
         raise ConfigError(f"--max-discomfort {max_discomfort} K h must be a finite number >= 0")
     given = {}
@@ -430,17 +431,16 @@ def benchmark(
                 bar.update(task, advance=1, description=label)
 
             result = run_benchmark(
-                wx, settings, ids, forecast=forecast, seed=seed, dt=dt, progress=tick,
-                designs=given, warmup_hours=warmup, warmup_source=source, resample_step=step,
-                on_study=lambda study: early.identification(study, wx), on_run=early.run,
+                scenario, ids, settings=settings.controllers, progress=tick, designs=given,
+                resample_step=step, on_study=lambda study: early.identification(study, wx),
+                on_run=early.run,
             )  # fmt: skip
             table = None
             ran = [c for c in ids if c in result.runs]
             if sensitivity and ran:
                 table = ranking_sensitivity(
-                    wx, settings, ran, max_discomfort=max_discomfort, designs=result.designs,
-                    forecast=forecast, seed=seed, dt=dt, warmup_hours=warmup,
-                    warmup_source=source,
+                    scenario, ran, max_discomfort=max_discomfort, designs=result.designs,
+                    settings=settings.controllers,
                 )  # fmt: skip
         compute = time.perf_counter() - t0
         preset = house or ("default" if settings.house == HouseParams() else None)
@@ -808,7 +808,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     limit = result.comfort_limit(max_discomfort)
     best = recommend(table_data, limit)
     wx = result.weather
-    band = result.config.band.label
+    band = result.band.label
     title = (
         f"hvaclab benchmark: {wx.name}, {wx.duration / 3600:g} h after a "
         f"{result.warmup_hours:g} h warm-up ({result.warmup_weather}); comfort {band}"

@@ -10,7 +10,6 @@ controller that names it.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,84 +17,30 @@ from typing import Any
 import pandas as pd
 
 from hvaclab.bench import season
-from hvaclab.bench.config import BenchmarkConfig
-from hvaclab.bench.kpis import EndState, Kpis, end_state_corrections, kpis, stored_heat_change
-from hvaclab.bench.provenance import controller_settings, model_order
-from hvaclab.bench.ranking import comfort_limit
-from hvaclab.control import Controller, make, reference_id, registered, spec, specs
+from hvaclab.bench.case import run_case
+from hvaclab.bench.kpis import KPI_UNITS, EndState, Kpis, end_state_corrections, kpis
+from hvaclab.bench.provenance import model_order
+from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, comfort_limit, recommend
+from hvaclab.comfort import ComfortBand
+from hvaclab.control import reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
-from hvaclab.design import Design, design, identification, plant_fingerprint
+from hvaclab.design import Design, cached_design, identification, plant_fingerprint
+from hvaclab.design.build import remember
 from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult
 from hvaclab.parallel import fork_map
-from hvaclab.plant.plant import Plant, PlantResult
-from hvaclab.sim import ClosedLoopResult, forecast_provider, run_closed_loop
+from hvaclab.plant.plant import PlantResult
+from hvaclab.ranges import check_resample
+from hvaclab.sim import ClosedLoopResult
+from hvaclab.sim.scenario import Scenario
 from hvaclab.units import SECONDS_PER_HOUR
-from hvaclab.weather import Weather, tirana_2023_07
-from hvaclab.weather.core import WARMUP_MAX_HOURS, with_warmup
+from hvaclab.weather import Weather
 
 #: Shortest benchmark period: the identification runs need several command levels. [h]
 MIN_HOURS = DESIGN_MIN_HOURS
-#: Default warm-up before the test window, run with the same controller, outside the KPIs
-#: (BOPTEST runs a warm-up before its test periods). [h]
-WARMUP_HOURS = 24.0
-
-
-def check_warmup(hours: float, dt: float) -> float:
-    """
-    A warm-up length: a whole number of hours from 0 to 744 (so that every controller's
-    sampling grid, 60 or 600 s, runs on through it), and a whole number of plant steps.
-
-    Raises
-    ------
-    ConfigError
-        Naming the value and what was expected.
-    """
-    if isinstance(hours, bool) or not isinstance(hours, int | float) or not math.isfinite(hours):
-        raise ConfigError(f"warm-up {hours!r} h must be a finite number of hours")
-    if not 0.0 <= hours <= WARMUP_MAX_HOURS or hours != round(hours):
-        raise ConfigError(
-            f"warm-up {hours:g} h must be a whole number of hours from 0 to {WARMUP_MAX_HOURS:g}"
-        )
-    steps = hours * SECONDS_PER_HOUR / dt
-    if abs(steps - round(steps)) > 1e-9:
-        raise ConfigError(f"warm-up {hours:g} h is not a whole number of {dt:g} s plant steps")
-    return float(hours)
-
-
-def check_step(dt: float, seconds: float, name: str = "--dt") -> float:
-    """
-    A plant step: a number in (0, 600] s that divides the period into whole steps (a step
-    that does not would end the run early, silently).
-
-    Parameters
-    ----------
-    dt : float
-        The step. [s]
-    seconds : float
-        Length of the period. [s]
-    name : str
-        How messages name the step.
-
-    Raises
-    ------
-    ConfigError
-        Naming the value and what was expected.
-    """
-    if isinstance(dt, bool) or not isinstance(dt, int | float) or not math.isfinite(dt):
-        raise ConfigError(f"{name} {dt!r} s must be a finite number")
-    if not 0.0 < dt <= 600.0:
-        raise ConfigError(f"{name} {dt:g} s is outside (0, 600] s")
-    steps = seconds / dt
-    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
-        short = seconds - math.floor(steps + 1e-9) * dt
-        raise ConfigError(
-            f"{name} {dt:g} s does not divide the {seconds / SECONDS_PER_HOUR:g} h period into "
-            f"whole steps (the run would end {short:g} s early); choose a step that divides "
-            f"{seconds:g} s, e.g. 10 or 60"
-        )
-    return float(dt)
+#: The study's set-point: the reference of the comparison figure's temperature error. [°C]
+STUDY_SETPOINT = 26.0
 
 
 def default_controllers() -> tuple[str, ...]:
@@ -118,23 +63,12 @@ class BenchmarkResult:
     """KPIs per controller id."""
     identification: IdentificationResult
     """The study's identification (step excitation) on the simulated plant."""
-    config: BenchmarkConfig
-    """Plant and controller settings."""
-    weather: Weather
-    """The weather period."""
-    forecast: str
-    """Forecast spelling."""
-    seed: int
-    """Seed of the noisy forecast."""
+    scenario: Scenario
+    """Weather, house, unit, band, step, warm-up, forecast and seed."""
     designs: dict[str, Design] = field(default_factory=dict)
     """The designs the model-based controllers were built from, by design name."""
     plant: dict[str, Any] = field(default_factory=dict)
     """:func:`~hvaclab.design.plant_fingerprint` of the simulated plant (warm-up included)."""
-    warmup_hours: float = 0.0
-    """Warm-up run before the test window with the same controller, outside the KPIs. [h]"""
-    warmup_weather: str = "none"
-    """Where the warm-up's weather came from: ``"preceding data"``, ``"first day repeated"``
-    or ``"none"``."""
     end_states: dict[str, EndState] = field(default_factory=dict)
     """Heat left in the house at the end relative to the reference run, and the corrected
     energy, per controller id."""
@@ -158,6 +92,71 @@ class BenchmarkResult:
     free_floating_run: PlantResult | None = None
     """That run over the test window (resampled as :attr:`runs`), for re-scoring on other
     bands."""
+
+    @property
+    def weather(self) -> Weather:
+        """The period (the scenario's weather)."""
+        return self.scenario.weather
+
+    @property
+    def band(self) -> ComfortBand:
+        """The comfort band of the KPIs."""
+        return self.scenario.band
+
+    @property
+    def forecast(self) -> str:
+        """The forecast's spelling (``perfect``, ``persistence``, ``noisy:RMSE``)."""
+        return self.scenario.forecast.label
+
+    @property
+    def seed(self) -> int:
+        """Seed of the controllers and of the forecast errors."""
+        return self.scenario.seed
+
+    @property
+    def warmup_hours(self) -> float:
+        """Warm-up run before the test window with the same controller, outside the KPIs. [h]"""
+        return self.scenario.warmup_hours
+
+    @property
+    def warmup_weather(self) -> str:
+        """Where the warm-up's weather came from: ``"preceding data"``, ``"first day
+        repeated"`` or ``"none"``."""
+        return self.scenario.warmup_weather
+
+    def recommend(self, max_discomfort: float = ACCEPTABLE_DISCOMFORT) -> str | None:
+        """
+        The recommended controller: the least corrected energy among those within
+        ``max_discomfort`` of their own discomfort per 48 h of period
+        (:func:`~hvaclab.bench.ranking.recommend`); None if none is.
+
+        Parameters
+        ----------
+        max_discomfort : float, default 0.5
+            The limit per 48 h of period (in proportion for other lengths). [K h]
+        """
+        return recommend(self.kpi_table(), self.comfort_limit(max_discomfort))
+
+    def kpi_frame(self) -> pd.DataFrame:
+        """:meth:`kpi_table` as a DataFrame: a row per controller, a column per KPI, the units
+        in ``frame.attrs["units"]``."""
+        table = self.kpi_table()
+        frame = pd.DataFrame.from_dict(table, orient="index")
+        frame.index.name = "controller"
+        frame.attrs["units"] = {c: (KPI_UNITS | VERDICT_UNITS).get(c, "") for c in frame}
+        return frame
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The KPI table as a DataFrame (:meth:`kpi_frame`)."""
+        return self.kpi_frame()
+
+    def plot(self, ax=None):
+        """Energy against discomfort of every controller (the benchmark's comparison figure);
+        returns the Figure."""
+        from hvaclab.report.figures import plot_comparison
+
+        tests = {cid: self.test_run(cid) for cid in self.runs}
+        return plot_comparison(tests, self.kpi_table(), STUDY_SETPOINT, ax=ax)
 
     def test_run(self, cid: str) -> ClosedLoopResult:
         """A controller's run over the test window (the warm-up left out, times from its start)."""
@@ -239,50 +238,13 @@ def parse_controllers(text: str | None) -> tuple[str, ...]:
     return ids
 
 
-def make_controller(cid: str, config: BenchmarkConfig, designs: dict[str, Any]) -> Controller:
-    """
-    A controller for a benchmark or sweep case: its settings from the config, the run's comfort
-    band and the unit's smallest command where it takes them, and its design's result.
-
-    Parameters
-    ----------
-    cid : str
-        Controller id.
-    config : BenchmarkConfig
-        Settings (``config.controllers[cid]``), band and unit.
-    designs : dict
-        Design results (or :class:`~hvaclab.design.Design` records) by design name, as
-        :func:`~hvaclab.design.designs_for` returns them.
-    """
-    name = spec(cid).design
-    design = None
-    if name is not None:
-        if name not in designs:
-            raise ConfigError(f"controller {cid!r} needs the design {name!r}, which was not run")
-        design = designs[name]
-        design = design.result if isinstance(design, Design) else design
-    settings = dict(config.controllers.get(cid, {}))
-    check_settings(cid, settings)  # the run's context among them is a ConfigError, not a clash
-    return make(
-        cid,
-        design=design,
-        band=config.band,
-        command_min=config.heat_pump.command_min,
-        **settings,
-    )
-
-
 def run_benchmark(
-    weather: Weather | None = None,
-    config: BenchmarkConfig | None = None,
+    scenario: Scenario | None = None,
     controllers: Sequence[str] | None = None,
-    forecast: str = "perfect",
-    seed: int = 0,
-    dt: float = 10.0,
-    progress: Callable[[str], None] | None = None,
+    *,
+    settings: dict[str, dict[str, Any]] | None = None,
     designs: dict[str, Design] | None = None,
-    warmup_hours: float = WARMUP_HOURS,
-    warmup_source: Weather | None = None,
+    progress: Callable[[str], None] | None = None,
     resample_step: float | None = None,
     workers: int | None = None,
     workers_for_designs: int | None = None,
@@ -290,33 +252,22 @@ def run_benchmark(
     on_run: Callable[[str, ClosedLoopResult], None] | None = None,
 ) -> BenchmarkResult:
     """
-    Design on the plant, then run each controller on the same plant and weather.
+    Design on the scenario's plant, then run each controller on it (:func:`run_case`).
 
     Parameters
     ----------
-    weather : Weather, optional
-        Default: the bundled ``tirana-2023-07``.
-    config : BenchmarkConfig, optional
-        House, unit, comfort band and controller settings.
+    scenario : Scenario, optional
+        Weather, house, unit, band, step, warm-up, forecast and seed (default: the bundled
+        Tirana 48 h after a 24 h warm-up, the default house and unit, the study's band).
     controllers : sequence of str, optional
         Controller ids (default: every registered controller).
-    forecast : str
-        ``perfect``, ``persistence`` or ``noisy:RMSE`` (seeded with ``seed``).
-    seed : int
-    dt : float
-        Plant step. [s]
-    progress : callable, optional
-        Called with a short label after each stage.
+    settings : dict, optional
+        Each controller's own settings, by id.
     designs : dict, optional
         Designs to use instead of designing them on this plant (e.g. a model file), by design
         name; the others are designed here.
-    warmup_hours : float, default 24
-        Warm-up before the test window, run with the same controller and left out of the
-        KPIs; a whole number of plant steps. [h]
-    warmup_source : Weather, optional
-        The data ``weather`` was cut from: the warm-up uses its hours before the window when it
-        has them, else the window's first day repeated
-        (:func:`~hvaclab.weather.core.with_warmup`).
+    progress : callable, optional
+        Called with a short label after each stage.
     resample_step : float, optional
         Keep each run resampled to this interval (:func:`~hvaclab.bench.season.resample`)
         once its KPIs are computed at the plant step: what a season needs to fit in memory. [s]
@@ -338,25 +289,25 @@ def run_benchmark(
     BenchmarkResult
     """
 
-    config = config or BenchmarkConfig()
+    scenario = scenario if scenario is not None else Scenario()
+    own = dict(settings or {})
     ids = tuple(controllers) if controllers is not None else default_controllers()
-    weather = weather if weather is not None else tirana_2023_07()
+    weather = scenario.weather
     if weather.duration < MIN_HOURS * SECONDS_PER_HOUR - 1e-6:
         raise ConfigError(
             f"a benchmark needs at least {MIN_HOURS:g} h of weather (the models are identified "
             f"on the period); got {weather.duration / SECONDS_PER_HOUR:g} h"
         )
     for cid in ids:  # every setting checked before any work
-        check_settings(cid, config.controllers.get(cid, {}))
-    check_warmup(warmup_hours, dt)
+        check_settings(cid, own.get(cid, {}))
     if resample_step is not None:
-        season.check_resample(resample_step, dt)
+        check_resample(resample_step, scenario.dt)
     long_run = season.is_long(weather.duration / SECONDS_PER_HOUR)
-    extended, how = with_warmup(weather, warmup_hours, warmup_source)
-    warmup_s = warmup_hours * SECONDS_PER_HOUR
+    warmup_s = scenario.warmup_seconds
+    band = scenario.band
     tick = progress or (lambda label: None)
-    provider = forecast_provider(forecast, extended, seed=seed)
-    plant = Plant(config.house, config.heat_pump, extended, dt=dt)
+    provider = scenario.provider()
+    plant = scenario.plant()
     # The study's identification (its Table 2 and figures) and each design the controllers
     # name, once, on this plant; one that fails fails its controllers, not the rest. They are
     # independent experiments and may run on forked workers (workers_for_designs), but on two
@@ -369,7 +320,7 @@ def run_benchmark(
         try:
             if name is None:
                 return identification(plant, "step"), None
-            return design(name, plant), None
+            return cached_design(name, plant), None
         except Exception as exc:
             return None, exc
 
@@ -395,35 +346,30 @@ def run_benchmark(
             design_errors[name] = f"design {name} failed: {_error_text(error)}"
         else:
             done[name] = value
+            remember(value)  # a forked worker's design, for build() here
             tick(f"design ({name})")
 
     # The house without cooling (warm-up included): the cold discomfort no cooling-only
     # controller can prevent, which the ranking does not count against it.
     free_run = plant.run(0.0).since(warmup_s)
-    free = kpis(free_run.timeseries, plant.dt, config.band)
+    free = kpis(free_run.timeseries, plant.dt, band)
     if resample_step is not None:
         free_run = season.resample_result(free_run, resample_step)
 
     def run_one(cid: str) -> dict[str, Any]:
-        """One controller's run and everything computed from it at the plant step."""
+        """One controller's case and everything computed from it at the plant step."""
+        name = spec(cid).design
         try:
-            controller = make_controller(cid, config, done)
-            settings = controller_settings(cid, controller)
-            run = run_closed_loop(controller, plant, provider, seed=seed)
+            case = run_case(scenario, cid, settings=own.get(cid), plant=plant,
+                            design=done.get(name) if name is not None else None,
+                            provider=provider)  # fmt: skip
         except Exception as exc:  # a controller that fails is a result; the others go on
             return {"error": _error_text(exc)}
-        test = run.since(warmup_s)
-        ts = test.plant.timeseries
-        change = stored_heat_change(
-            ts.iloc[0], run.plant.final, plant.network, config.house.moisture_capacity
-        )
-        out: dict[str, Any] = {
-            "settings": settings,
-            "kpis": kpis(ts, plant.dt, config.band, test.controller_log,
-                         heat_stored_change=change),
-        }  # fmt: skip
+        run = case.run
+        out: dict[str, Any] = {"settings": case.settings, "kpis": case.kpis}
         if long_run:
-            out["monthly"] = season.monthly(ts, plant.dt, weather.start, config.band)
+            ts = case.test_run.plant.timeseries
+            out["monthly"] = season.monthly(ts, plant.dt, weather.start, band)
             out["weekly"] = season.weekly_energy(ts, plant.dt, weather.start)
         if resample_step is not None:  # the plant-step series is not kept (a season's is big)
             run = dataclasses.replace(run, plant=season.resample_result(run.plant, resample_step))
@@ -459,16 +405,16 @@ def run_benchmark(
         if on_run is not None:
             on_run(cid, record["run"])
         tick(cid)
-    assert study is not None  # the first job, raised above if it failed
+    if study is None:  # pragma: no cover - the first job, raised above if it failed
+        raise ConfigError("the study's identification did not run")
     ran = [cid for cid in ids if cid in table]
     reference = reference_id() if reference_id() in ran else (ran[0] if ran else None)
     ends = end_state_corrections(table, reference) if reference is not None else {}
     return BenchmarkResult(
-        runs=runs, kpis=table, identification=study, config=config, weather=weather,
-        forecast=forecast, seed=seed, designs=done, plant=plant_fingerprint(plant),
-        warmup_hours=float(warmup_hours), warmup_weather=how, end_states=ends,
-        failures=failures, controller_settings=used, monthly=months, weekly=weeks,
-        resample_step=resample_step, free_floating=free, free_floating_run=free_run,
+        runs=runs, kpis=table, identification=study, scenario=scenario, designs=done,
+        plant=plant_fingerprint(plant), end_states=ends, failures=failures,
+        controller_settings=used, monthly=months, weekly=weeks, resample_step=resample_step,
+        free_floating=free, free_floating_run=free_run,
     )  # fmt: skip
 
 

@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-from hvaclab.bench.benchmark import check_step, check_warmup, default_controllers
+from hvaclab.bench.benchmark import default_controllers
 from hvaclab.bench.config import BenchmarkConfig
 from hvaclab.comfort import ComfortBand, comfort_from_table, default_band
 from hvaclab.control import reference_id, registered, spec
@@ -65,6 +65,7 @@ from hvaclab.errors import ConfigError
 from hvaclab.io import HASH_DIGITS, read_toml, settings_hash
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HOUSE_PRESETS, HouseParams
+from hvaclab.ranges import check_step, check_warmup
 from hvaclab.weather import bundled_names, load_weather
 from hvaclab.weather.core import _parse_month_day, with_warmup
 from hvaclab.weather.synthetic import CLIMATES, synthetic_names, synthetic_profile

@@ -36,6 +36,8 @@ from hvaclab.errors import ConfigError
 from hvaclab.io import read_toml
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HouseParams
+from hvaclab.sim.scenario import Scenario
+from hvaclab.weather import Weather
 
 SECTIONS = ("house", "heat_pump", "comfort", "controllers")
 
@@ -51,7 +53,21 @@ class BenchmarkConfig:
     band: ComfortBand = field(default_factory=default_band)
     """Comfort band (KPIs, and the controllers that use one)."""
     controllers: dict = field(default_factory=dict)
-    """Settings per controller id (passed to :func:`hvaclab.control.make`)."""
+    """Settings per controller id (passed to :func:`hvaclab.design.build`)."""
+
+    def scenario(self, weather: Weather, **fields) -> Scenario:
+        """
+        The scenario of these settings on a weather period.
+
+        Parameters
+        ----------
+        weather : Weather
+            The period.
+        **fields
+            The scenario's other fields (``dt``, ``warmup_hours``, ``warmup_source``,
+            ``forecast``, ``seed``).
+        """
+        return Scenario(weather, self.house, self.heat_pump, self.band, **fields)
 
 
 def _build(cls, values: dict, section: str, path: Path):

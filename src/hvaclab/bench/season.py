@@ -20,6 +20,7 @@ import pandas as pd
 from hvaclab.bench.kpis import energy, kpis
 from hvaclab.comfort import ComfortBand
 from hvaclab.errors import ConfigError
+from hvaclab.ranges import check_resample
 from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
 
 #: Runs longer than this are "long": resampled for writing (60 s by default), written as
@@ -50,25 +51,6 @@ def resample_result(result, step: float):
     :func:`resample`-d from its own step to ``step``. [s]"""
     small = resample(result.timeseries, result.dt, step)
     return dataclasses.replace(result, timeseries=small, dt=step)
-
-
-def check_resample(step: float, dt: float) -> float:
-    """
-    A resampling step: a whole multiple of the plant step.
-
-    Raises
-    ------
-    ConfigError
-        If it is not a positive number or not a whole multiple of ``dt``.
-    """
-    if isinstance(step, bool) or not (isinstance(step, int | float) and math.isfinite(step)):
-        raise ConfigError(f"--resample {step!r} must be a number of seconds")
-    ratio = step / dt
-    if step <= 0 or ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
-        raise ConfigError(
-            f"--resample {step:g} s must be a whole multiple of the plant step ({dt:g} s)"
-        )
-    return float(step)
 
 
 def resample(timeseries: pd.DataFrame, dt: float, step: float) -> pd.DataFrame:

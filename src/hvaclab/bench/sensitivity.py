@@ -16,13 +16,12 @@ from dataclasses import dataclass
 import pandas as pd
 
 from hvaclab.bench.benchmark import BenchmarkResult, attributable_discomfort, run_benchmark
-from hvaclab.bench.config import BenchmarkConfig
 from hvaclab.bench.kpis import kpis
 from hvaclab.bench.ranking import recommend
 from hvaclab.comfort import ComfortBand, comfort_definition
 from hvaclab.control import reference_id
 from hvaclab.design import Design
-from hvaclab.weather import Weather
+from hvaclab.sim.scenario import Scenario
 
 #: The bands compared, by the name of the definition that fixes their limits.
 BANDS = ("study", "en16798-1-ii", "en16798-1-iii")
@@ -49,8 +48,7 @@ def _band(name: str, basis: str) -> ComfortBand:
 
 
 def ranking_sensitivity(
-    weather: Weather | None = None,
-    config: BenchmarkConfig | None = None,
+    scenario: Scenario | None = None,
     controllers: Sequence[str] | None = None,
     *,
     max_discomfort: float = 0.5,
@@ -63,8 +61,8 @@ def ranking_sensitivity(
 
     Parameters
     ----------
-    weather, config, controllers
-        As for :func:`~hvaclab.bench.benchmark.run_benchmark` (the config's own band is
+    scenario, controllers
+        As for :func:`~hvaclab.bench.benchmark.run_benchmark` (the scenario's own band is
         replaced by each of :data:`BANDS`).
     max_discomfort : float, default 0.5
         The recommendation's limit per 48 h of period (the ``limit`` column: over the
@@ -73,20 +71,22 @@ def ranking_sensitivity(
         Designs to share (for example a benchmark's ``result.designs``); designed once here
         otherwise.
     **benchmark_options
-        Passed to :func:`~hvaclab.bench.benchmark.run_benchmark` (forecast, seed, dt, warm-up).
+        Passed to :func:`~hvaclab.bench.benchmark.run_benchmark` (settings, workers, ...).
 
     Returns
     -------
     Sensitivity
     """
-    config = config or BenchmarkConfig()
+    scenario = scenario if scenario is not None else Scenario()
     rows, recs = [], []
     reference = reference_id()
     shared = dict(designs or {})
     for name in BANDS:
-        run_config = dataclasses.replace(config, band=_band(name, "air"))
         result: BenchmarkResult = run_benchmark(
-            weather, run_config, controllers, designs=shared, **benchmark_options
+            scenario.replace(band=_band(name, "air")),
+            controllers,
+            designs=shared,
+            **benchmark_options,
         )
         shared = {**shared, **result.designs}
         reference = reference_id() if reference_id() in result.kpis else next(iter(result.kpis))

@@ -3,9 +3,9 @@ The controller protocol and the small helpers every controller shares.
 
 A controller is called at its own sampling period with what a real thermostat would have:
 
-- ``observation``: a dict of measurements: ``time`` [s], ``temp_in`` [°C],
-  ``hum_ratio_in`` [kg/kg], ``temp_out`` [°C] (measured now), ``power_elec`` [W] (over the last
-  plant step), ``speed`` [-] and ``running``;
+- ``observation``: an :class:`~hvaclab.observation.Observation` (also readable as a mapping):
+  ``time`` [s], ``temp_in`` [°C], ``hum_ratio_in`` [kg/kg], ``temp_out`` [°C] (measured now),
+  ``power_elec`` [W] (over the last plant step), ``speed`` [-], ``running`` and ``command``;
 - ``forecast``: a :class:`~hvaclab.weather.forecast.Forecast` of outdoor temperature and
   irradiance at ``time + k * sample_time``, ``k = 0 .. horizon``;
 
@@ -18,29 +18,31 @@ solve time) for the logs.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Protocol, runtime_checkable
 
 from hvaclab.comfort import ComfortBand
-from hvaclab.errors import ConfigError
+from hvaclab.observation import Observation
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.weather.forecast import Forecast
 
 __all__ = [
     "ComfortBand",
     "Controller",
-    "check_positive",
+    "Observation",
     "default_command_min",
     "is_feasible_command",
 ]
 
 
-class Controller:
+@runtime_checkable
+class Controller(Protocol):
     """
-    Base of hvaclab's controllers: the protocol with defaults.
+    The controller protocol, with defaults.
 
-    Subclasses set ``id`` and implement :meth:`step`; ``__init__`` stores and validates the
-    settings only. ``sample_time`` [s] is how often the closed loop calls :meth:`step`;
-    ``horizon`` is how many forecast steps it wants.
+    Anything with these members is a controller to the closed loop (``isinstance(obj,
+    Controller)`` checks them); hvaclab's own controllers subclass it to inherit the defaults.
+    ``__init__`` stores and validates the settings only. ``sample_time`` [s] is how often the
+    closed loop calls :meth:`step`; ``horizon`` is how many forecast steps it wants.
     """
 
     id: str = "controller"
@@ -50,24 +52,13 @@ class Controller:
     def reset(self, *, seed: int | None = None) -> None:
         """Forget all internal state (called before each run)."""
 
-    def step(self, observation: dict[str, Any], forecast: Forecast) -> float:
+    def step(self, observation: Observation, forecast: Forecast) -> float:
         """The command for the next sampling period. [-]"""
         raise NotImplementedError
 
     def info(self) -> dict[str, float]:
         """Internal signals of the last step (floats), for the logs."""
         return {}
-
-
-def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
-    """Validate a positive (or non-negative) finite setting; returns it as float."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{name} must be a finite number, got {value!r}")
-    if value < 0.0 or (value == 0.0 and not allow_zero):
-        raise ConfigError(
-            f"{name} must be {'non-negative' if allow_zero else 'positive'}, got {value}"
-        )
-    return float(value)
 
 
 def default_command_min() -> float:

@@ -8,8 +8,9 @@ from __future__ import annotations
 import math
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller, check_positive, default_command_min
+from hvaclab.control.base import ComfortBand, Controller, default_command_min
 from hvaclab.errors import ConfigError
+from hvaclab.ranges import check_positive
 
 #: PI gains tuned on the default plant by SIMC with a 600 s closed-loop time constant
 #: (:func:`hvaclab.design.tune_pi`: step 0.5 -> 0.7 at 35 °C, FOPDT fit over the first

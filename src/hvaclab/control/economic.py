@@ -52,12 +52,13 @@ import daqp
 import numpy as np
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller, check_positive, default_command_min
+from hvaclab.control.base import ComfortBand, Controller, default_command_min
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
 from hvaclab.control.mpc import DaqpWorkspace, check_stable
 from hvaclab.errors import ConfigError, ModelFileError
 from hvaclab.model.statespace import StateSpaceModel
+from hvaclab.ranges import check_positive
 from hvaclab.units import SECONDS_PER_HOUR
 
 _INF = 1e30

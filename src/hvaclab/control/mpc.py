@@ -57,11 +57,12 @@ import daqp
 import numpy as np
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller, check_positive, default_command_min
+from hvaclab.control.base import ComfortBand, Controller, default_command_min
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
 from hvaclab.errors import ConfigError, ModelFileError
 from hvaclab.model.statespace import StateSpaceModel
+from hvaclab.ranges import check_positive
 
 #: Stand-in for an infinite bound in the QP. [-]
 _INF = 1e30

@@ -20,7 +20,7 @@ import pandas as pd
 
 from hvaclab import __version__, io
 from hvaclab.bench import season
-from hvaclab.bench.benchmark import VERDICT_UNITS, BenchmarkResult, study_table_4
+from hvaclab.bench.benchmark import STUDY_SETPOINT, VERDICT_UNITS, BenchmarkResult, study_table_4
 from hvaclab.bench.kpis import END_STATE_UNITS, KPI_UNITS
 from hvaclab.bench.provenance import provenance
 from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, draws, recommend
@@ -42,14 +42,14 @@ def benchmark_provenance(
     house_preset: str | None = None,
 ) -> dict[str, Any]:
     """The benchmark's :func:`~hvaclab.bench.provenance.provenance` record."""
-    config = result.config
+    scenario = result.scenario
     ident = result.identification
     study = {"structure": f"ARX{ident.selected.label}", "signal": ident.signal,
              "designed_on": result.plant}  # fmt: skip
     return provenance(
         command_line=command_line, weather=result.weather, weather_source=weather_source,
-        dt=result.plant.get("dt", float("nan")), house=config.house,
-        heat_pump=config.heat_pump, band=config.band, controllers=result.controller_settings,
+        dt=result.plant.get("dt", float("nan")), house=scenario.house,
+        heat_pump=scenario.heat_pump, band=scenario.band, controllers=result.controller_settings,
         models={"identification (study)": study, **result.models()},
         seeds={"forecast": result.seed, "controllers": result.seed},
         wall_time_s=wall_time, compute_time_s=compute_time, house_preset=house_preset,
@@ -122,7 +122,7 @@ def benchmark_payload(
             "start": weather.start.isoformat(),
             "hours": weather.duration / SECONDS_PER_HOUR,
         },
-        "comfort": result.config.band.to_dict(),
+        "comfort": result.band.to_dict(),
         "warmup": {
             "hours": result.warmup_hours,
             "weather": result.warmup_weather,
@@ -233,7 +233,7 @@ def write_benchmark(
             io.write_frame_csv(staging / "sensitivity_recommended.csv", sensitivity.recommended)
         (staging / "timeseries").mkdir(exist_ok=True)
         tests = {cid: result.test_run(cid) for cid in result.runs}  # the warm-up left out
-        band = result.config.band
+        band = result.band
         if timeseries_format not in ("csv", "parquet"):
             raise ConfigError(f"timeseries format {timeseries_format!r}: csv or parquet")
         jobs = weather_job(staging, result.weather)
@@ -243,7 +243,7 @@ def write_benchmark(
         if tests:
             jobs[staging / "comparison.png"] = functools.partial(
                 _save_plot,
-                functools.partial(fig.plot_comparison, tests, result.kpi_table(), 26.0),
+                functools.partial(fig.plot_comparison, tests, result.kpi_table(), STUDY_SETPOINT),
             )
         for cid, run in tests.items():
             jobs.update(run_jobs(staging, cid, run, band, timeseries_format))
@@ -390,7 +390,7 @@ def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Pa
                 fig.plot_carpet,
                 {cid: run.plant.timeseries for cid, run in tests.items()},
                 result.weather.start,
-                result.config.band,
+                result.band,
             ),
         ),
     }

@@ -135,7 +135,7 @@ def render_report(
     reference, thermostat = reference_id(), role_id("thermostat")
     esc = html.escape
     weather = result.weather
-    band = result.config.band
+    band = result.band
     parts = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',

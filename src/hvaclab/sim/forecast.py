@@ -85,6 +85,10 @@ class PersistenceForecast(ForecastProvider):
         )
 
 
+#: Largest RMSE of a noisy forecast. [K]
+NOISY_RMSE_MAX = 10.0
+
+
 class NoisyForecast(ForecastProvider):
     """
     The truth plus an AR(1) error along the lead time, zero now and of RMSE ``rmse`` far ahead.
@@ -110,8 +114,8 @@ class NoisyForecast(ForecastProvider):
 
     def __init__(self, weather, rmse: float, seed: int | None = 0):
         super().__init__(weather)
-        if not (isinstance(rmse, int | float) and 0.0 <= rmse <= 10.0):
-            raise ConfigError(f"forecast RMSE {rmse!r} K is outside 0..10 K")
+        if not (isinstance(rmse, int | float) and 0.0 <= rmse <= NOISY_RMSE_MAX):
+            raise ConfigError(f"forecast RMSE {rmse!r} K is outside 0..{NOISY_RMSE_MAX:g} K")
         self.rmse = float(rmse)
         self.seed = seed
         self.reset(seed=seed)

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.errors import ConfigError, WeatherError
+from hvaclab.ranges import WARMUP_MAX_HOURS
 from hvaclab.units import SECONDS_PER_HOUR
 
 #: Columns of :attr:`Weather.data`, each with the unit fixed by the glossary.
@@ -362,8 +363,6 @@ def _first_bad(series: pd.Series, bad: np.ndarray, where: str, problem: str) -> 
         )
 
 
-#: Longest warm-up accepted. [h]
-WARMUP_MAX_HOURS = 31 * 24.0
 _DAY = pd.Timedelta(days=1)
 
 

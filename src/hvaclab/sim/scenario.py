@@ -1,0 +1,214 @@
+"""
+A scenario: everything a run is made of except the controller.
+
+The weather period, the house, the unit, the comfort band, the plant step, the warm-up before
+the period, the forecast and the seed. A benchmark is a scenario and many controllers; a
+sweep's case is a scenario and one controller; ``hvaclab simulate``, the BOPTEST service, the
+Gymnasium environment and the hardware runtime build their plants from one. Strings are
+parsed at the edges (the command line, TOML files): a scenario holds objects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+from hvaclab.comfort import ComfortBand, default_band
+from hvaclab.errors import ConfigError
+from hvaclab.io import settings_hash
+from hvaclab.plant.fingerprint import fingerprint
+from hvaclab.plant.heat_pump import HeatPumpParams
+from hvaclab.plant.house import HouseParams
+from hvaclab.plant.plant import Plant
+from hvaclab.ranges import check_step, check_warmup, is_number
+from hvaclab.sim.forecast import (
+    NOISY_RMSE_MAX,
+    ForecastProvider,
+    NoisyForecast,
+    PerfectForecast,
+    PersistenceForecast,
+)
+from hvaclab.units import SECONDS_PER_HOUR
+from hvaclab.weather import Weather, tirana_2023_07
+from hvaclab.weather.core import with_warmup
+
+__all__ = ["FORECAST_KINDS", "WARMUP_HOURS", "ForecastSpec", "Scenario"]
+
+#: Default warm-up before the period, run with the same controller, outside the KPIs
+#: (BOPTEST runs a warm-up before its test periods). [h]
+WARMUP_HOURS = 24.0
+
+#: The forecasts a scenario can give its controllers.
+FORECAST_KINDS = ("perfect", "persistence", "noisy")
+
+
+@dataclass(frozen=True)
+class ForecastSpec:
+    """Which forecast the controllers get (:mod:`hvaclab.sim.forecast`)."""
+
+    kind: str = "perfect"
+    """``"perfect"`` (the weather itself), ``"persistence"`` (now, held) or ``"noisy"``."""
+    rmse: float = 0.0
+    """RMSE of the noisy forecast's temperature error far ahead; ``noisy`` only. [K]"""
+
+    def __post_init__(self) -> None:
+        if self.kind not in FORECAST_KINDS:
+            raise ConfigError(
+                f"unknown forecast {self.kind!r}; expected one of {', '.join(FORECAST_KINDS)}"
+            )
+        rmse = self.rmse
+        if not (is_number(rmse) and 0.0 <= rmse <= NOISY_RMSE_MAX):
+            raise ConfigError(f"forecast RMSE {rmse!r} K is outside 0..{NOISY_RMSE_MAX:g} K")
+        if self.kind != "noisy" and rmse != 0.0:
+            raise ConfigError(f"a {self.kind} forecast has no error; got rmse = {rmse:g} K")
+        object.__setattr__(self, "rmse", float(rmse))
+
+    @classmethod
+    def parse(cls, text: str) -> ForecastSpec:
+        """
+        From its command-line spelling: ``perfect``, ``persistence`` or ``noisy:RMSE``.
+
+        Raises
+        ------
+        ConfigError
+            Naming the spelling and what was expected.
+        """
+        if text in ("perfect", "persistence"):
+            return cls(text)
+        if isinstance(text, str) and text.startswith("noisy:"):
+            try:
+                rmse = float(text.split(":", 1)[1])
+            except ValueError:
+                raise ConfigError(
+                    f"forecast {text!r}: the RMSE after 'noisy:' is not a number"
+                ) from None
+            return cls("noisy", rmse)
+        raise ConfigError(
+            f"unknown forecast {text!r}; expected perfect, persistence or noisy:RMSE"
+        )
+
+    @property
+    def label(self) -> str:
+        """The spelling :meth:`parse` reads (and results record)."""
+        return f"noisy:{self.rmse!r}" if self.kind == "noisy" else self.kind
+
+    def provider(self, weather: Weather, seed: int | None = 0) -> ForecastProvider:
+        """The provider of this forecast of ``weather`` (seeded with ``seed``)."""
+        if self.kind == "perfect":
+            return PerfectForecast(weather)
+        if self.kind == "persistence":
+            return PersistenceForecast(weather)
+        return NoisyForecast(weather, self.rmse, seed=seed)
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """
+    Everything a run is made of except the controller.
+
+    Examples
+    --------
+    >>> from hvaclab import Scenario
+    >>> scenario = Scenario()                  # Tirana, 15-16 July 2023, 24 h warm-up
+    >>> plant = scenario.plant()               # warm-up and period, at 10 s steps
+    >>> plant.n_steps
+    25920
+    """
+
+    weather: Weather = field(default_factory=tirana_2023_07)
+    """The period the KPIs cover (the warm-up comes before it)."""
+    house: HouseParams = field(default_factory=HouseParams)
+    """The house."""
+    heat_pump: HeatPumpParams = field(default_factory=HeatPumpParams)
+    """The unit."""
+    band: ComfortBand = field(default_factory=default_band)
+    """The comfort band: the KPIs' and the controllers' that use one."""
+    dt: float = 10.0
+    """The plant step. [s]"""
+    warmup_hours: float = WARMUP_HOURS
+    """Warm-up before the period, run with the same controller, outside the KPIs (BOPTEST
+    runs one before its test periods). [h]"""
+    warmup_source: Weather | None = None
+    """The data :attr:`weather` was cut from: the warm-up uses its hours before the period
+    when it has them, else the period's first day repeated
+    (:func:`~hvaclab.weather.core.with_warmup`)."""
+    forecast: ForecastSpec = field(default_factory=ForecastSpec)
+    """The controllers' forecast."""
+    seed: int = 0
+    """Seed of the controller and of the forecast errors."""
+
+    def __post_init__(self) -> None:
+        for name, kind in (("weather", Weather), ("house", HouseParams),
+                           ("heat_pump", HeatPumpParams), ("band", ComfortBand),
+                           ("forecast", ForecastSpec)):  # fmt: skip
+            if not isinstance(getattr(self, name), kind):
+                raise ConfigError(
+                    f"Scenario.{name} must be a {kind.__name__}, "
+                    f"got {type(getattr(self, name)).__name__}"
+                )
+        if self.warmup_source is not None and not isinstance(self.warmup_source, Weather):
+            raise ConfigError("Scenario.warmup_source must be a Weather or None")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ConfigError(f"Scenario.seed must be an int, got {self.seed!r}")
+        object.__setattr__(self, "dt", check_step(self.dt, self.weather.duration))
+        object.__setattr__(self, "warmup_hours", check_warmup(self.warmup_hours, self.dt))
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (checked as a new scenario)."""
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def warmup_seconds(self) -> float:
+        """The warm-up. [s]"""
+        return self.warmup_hours * SECONDS_PER_HOUR
+
+    @cached_property
+    def _extended(self) -> tuple[Weather, str]:
+        return with_warmup(self.weather, self.warmup_hours, self.warmup_source)
+
+    @property
+    def plant_weather(self) -> Weather:
+        """The plant's weather: the warm-up, then the period."""
+        return self._extended[0]
+
+    @property
+    def warmup_weather(self) -> str:
+        """Where the warm-up's weather comes from: ``"preceding data"``, ``"first day
+        repeated"`` or ``"none"``."""
+        return self._extended[1]
+
+    def plant(self) -> Plant:
+        """A new plant of this scenario (the warm-up, then the period)."""
+        return Plant(self.house, self.heat_pump, self.plant_weather, dt=self.dt)
+
+    def provider(self) -> ForecastProvider:
+        """A new forecast provider of the plant's weather."""
+        return self.forecast.provider(self.plant_weather, seed=self.seed)
+
+    def plant_fingerprint(self) -> dict[str, Any]:
+        """The fingerprint of :meth:`plant` (:func:`hvaclab.plant.fingerprint.fingerprint`),
+        without building it."""
+        return fingerprint(self.house, self.heat_pump, self.plant_weather, self.dt)
+
+    def fingerprint(self) -> dict[str, Any]:
+        """
+        What identifies the scenario: its plant's fingerprint, the band, the forecast, the
+        warm-up and the seed.
+
+        Returns
+        -------
+        dict
+            ``hash`` of everything below, ``plant`` (:meth:`plant_fingerprint`), ``band``,
+            ``forecast`` (its spelling), ``warmup_hours`` [h] and ``seed``.
+        """
+        out: dict[str, Any] = {
+            "plant": self.plant_fingerprint(),
+            "band": self.band.to_dict(),
+            "forecast": self.forecast.label,
+            "warmup_hours": self.warmup_hours,
+            "seed": self.seed,
+        }
+        out["hash"] = settings_hash(out)
+        return out
