@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hvaclab import design
+from hvaclab import Scenario, design
 from hvaclab.cli import main
 from hvaclab.control import make, reference_id, registered, spec
 from hvaclab.errors import ConfigError
@@ -153,8 +153,7 @@ def test_the_context_reaches_the_model_based_controllers():
 
 
 def test_the_runs_context_is_not_a_controller_setting(tmp_path):
-    from hvaclab.bench.benchmark import make_controller
-    from hvaclab.bench.config import BenchmarkConfig, load_config
+    from hvaclab.bench.config import load_config
     from hvaclab.control.registry import check_settings
 
     cid = reference_id()
@@ -162,9 +161,8 @@ def test_the_runs_context_is_not_a_controller_setting(tmp_path):
         with pytest.raises(ConfigError, match=f"the run's, not a controller's setting.*{where}"):
             check_settings(cid, {name: 0.4})
         # What used to end in a TypeError after the designs had run.
-        config = BenchmarkConfig(controllers={cid: {name: 0.4}})
         with pytest.raises(ConfigError, match="not a controller's setting"):
-            make_controller(cid, config, {})
+            design.build(cid, Plant(), {name: 0.4})
     path = tmp_path / "c.toml"
     path.write_text(f"[controllers.{cid}]\ncommand_min = 0.4\n", encoding="utf-8")
     with pytest.raises(ConfigError, match="heat_pump"):
@@ -381,14 +379,33 @@ def test_plant_columns_are_the_column_unit_table():
 # --- the design stage returns typed results ---------------------------------------------------
 
 
-def test_designs_for_runs_each_named_design_once(short_plant):
+def test_build_runs_each_named_design_once_per_plant(short_plant, monkeypatch):
     ran = []
-    designs = design.designs_for(registered(), short_plant, progress=ran.append)
+    real = design.records.DESIGNS.copy()
+    for name, function in real.items():  # count the design runs
+        monkeypatch.setitem(
+            design.records.DESIGNS,
+            name,
+            lambda plant, _f=function, _n=name: ran.append(_n) or _f(plant),
+        )
+    design.clear_design_cache()
+    built = {cid: design.build(cid, short_plant) for cid in registered()}
     named = {spec(c).design for c in registered()} - {None}
-    assert set(designs) == named and len(ran) == len(named)
-    for name, record in designs.items():
-        assert record.plant == design.plant_fingerprint(short_plant), name
+    assert sorted(ran) == sorted(named)  # controllers naming one design share it
+    for cid, (controller, record) in built.items():
+        assert controller.id == cid
+        if spec(cid).design is None:
+            assert record is None, cid
+            continue
+        assert record.name == spec(cid).design
+        assert record.plant == design.plant_fingerprint(short_plant), cid
         assert math.isfinite(record.wall_time_s)
+    # A plant built again from the same parts has the same fingerprint: no new design.
+    again = Plant(short_plant.house, short_plant.heat_pump, short_plant.weather,
+                  dt=short_plant.dt)  # fmt: skip
+    design.build("mpc", again)
+    assert sorted(ran) == sorted(named)
+    design.clear_design_cache()
 
 
 def test_kpis_json_records_where_each_model_was_designed():
@@ -397,7 +414,7 @@ def test_kpis_json_records_where_each_model_was_designed():
     from hvaclab.weather import tirana_2023_07
 
     weather = tirana_2023_07().select(hours=6.0)
-    result = run_benchmark(weather, controllers=("mpc", reference_id()))
+    result = run_benchmark(Scenario(weather), controllers=("mpc", reference_id()))
     payload = benchmark_payload(result, wall_time=0.0)
     record = payload["models"]["mpc_model"]
     assert record["designed_on_simulated_plant"] is True

@@ -238,15 +238,15 @@ def test_controllers_respect_the_configured_units_minimum_command():
     # value the plant would have to round.
     import dataclasses
 
+    from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
-    from hvaclab.bench.config import BenchmarkConfig
     from hvaclab.plant.heat_pump import HeatPumpParams
     from hvaclab.weather import tirana_2023_07
 
     weather = tirana_2023_07().select(hours=16)
-    config = BenchmarkConfig(heat_pump=dataclasses.replace(HeatPumpParams(), command_min=0.35))
+    unit = dataclasses.replace(HeatPumpParams(), command_min=0.35)
     ids = ("pi-hysteresis", "pi-variable-setpoint", "mpc", "mpc-economic")
-    result = run_benchmark(weather, config, controllers=ids)
+    result = run_benchmark(Scenario(weather, heat_pump=unit), controllers=ids)
     for cid in ids:
         commands = result.runs[cid].controller_log["command"].to_numpy()
         running = commands[commands > 0]
@@ -256,13 +256,15 @@ def test_controllers_respect_the_configured_units_minimum_command():
 
 def test_runs_in_parallel_give_the_serial_results():
     """The controllers' runs in forked workers (the default) equal the runs done in order."""
+    from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.weather import tirana_2023_07
 
     weather = tirana_2023_07().select(None, 12.0)
     ids = ["on-off", "pi-hysteresis", "mpc"]
-    serial = run_benchmark(weather, controllers=ids, workers=1, warmup_hours=6.0)
-    forked = run_benchmark(weather, controllers=ids, workers=2, warmup_hours=6.0)
+    scenario = Scenario(weather, warmup_hours=6.0)
+    serial = run_benchmark(scenario, controllers=ids, workers=1)
+    forked = run_benchmark(scenario, controllers=ids, workers=2)
     assert list(forked.runs) == list(serial.runs) == ids
     for cid in ids:
         a, b = serial.kpis[cid].to_dict(), forked.kpis[cid].to_dict()
@@ -279,6 +281,7 @@ def test_files_started_during_the_run_equal_those_written_after(fmt, resample, t
     """EarlyFiles (each controller's figure and series drawn while the next one runs, as
     ``hvaclab benchmark`` does) writes the files write_benchmark alone writes, byte for byte,
     at the plant step as CSV and resampled as Parquet."""
+    from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.io import OutputFolder
     from hvaclab.parallel import Background
@@ -293,7 +296,7 @@ def test_files_started_during_the_run_equal_those_written_after(fmt, resample, t
                            timeseries_format=fmt)  # fmt: skip
         early.weather(weather)
         result = run_benchmark(
-            weather, controllers=ids, warmup_hours=6.0, resample_step=resample,
+            Scenario(weather, warmup_hours=6.0), controllers=ids, resample_step=resample,
             on_study=lambda study: early.identification(study, weather), on_run=early.run,
         )  # fmt: skip
         assert {p.name for p in early.paths} >= {"weather.png", "run-mpc.png", f"mpc.{fmt}"}

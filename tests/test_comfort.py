@@ -119,12 +119,13 @@ def test_the_warmup_comes_from_the_days_before_when_the_weather_has_them(shared_
 
 
 def test_the_sensitivity_table_reads_each_band_on_each_basis():
+    from hvaclab import Scenario
     from hvaclab.bench.sensitivity import BANDS, ranking_sensitivity
     from hvaclab.weather import tirana_2023_07
 
     ids = (role_id("thermostat"), reference_id())
     weather = tirana_2023_07().select(hours=12.0)
-    sens = ranking_sensitivity(weather, controllers=ids, warmup_hours=6.0)
+    sens = ranking_sensitivity(Scenario(weather, warmup_hours=6.0), controllers=ids)
     table = sens.table
     assert set(table.index.get_level_values("band")) == set(BANDS)
     for band in BANDS:  # the reference saves nothing against itself

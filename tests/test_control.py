@@ -17,7 +17,7 @@ from hvaclab.control import (
     spec,
 )
 from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI
-from hvaclab.design import designs_for, fit_fopdt, simc_pi, tune_pi
+from hvaclab.design import cached_design, fit_fopdt, simc_pi, tune_pi
 from hvaclab.errors import ConfigError
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import (
@@ -55,7 +55,9 @@ def test_study_controllers_are_registered():
 @pytest.fixture(scope="module")
 def designs():
     """Every design the registered controllers need, run once on the default plant."""
-    return designs_for(registered(), Plant())
+    plant = Plant()
+    names = dict.fromkeys(spec(c).design for c in registered() if spec(c).design)
+    return {name: cached_design(name, plant) for name in names}
 
 
 @pytest.mark.parametrize("controller_id", registered())

@@ -69,12 +69,13 @@ def test_corrections_price_the_deferred_heat_at_the_runs_cop():
 def test_the_benchmarks_table_applies_the_correction_to_its_own_runs(tmp_path):
     import json
 
+    from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.report.files import write_benchmark
     from hvaclab.weather import tirana_2023_07
 
     ids = (role_id("thermostat"), reference_id(), "pi-variable-setpoint")
-    result = run_benchmark(tirana_2023_07().select(hours=12.0), controllers=ids)
+    result = run_benchmark(Scenario(tirana_2023_07().select(hours=12.0)), controllers=ids)
     table = result.kpi_table()
     for cid, row in table.items():
         expected = row["energy_elec"] + row["heat_stored_end"] / row["cop_mean"]
@@ -93,20 +94,21 @@ def test_the_benchmarks_table_applies_the_correction_to_its_own_runs(tmp_path):
 def test_energies_converge_with_the_warmup():
     # 24 h against 72 h of warm-up (the bundled profile's first day repeated): energies within
     # 0.5 % (measured: 0.01-0.10 % for the classical controllers).
+    from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
 
     ids = (role_id("thermostat"), reference_id())
-    short = run_benchmark(controllers=ids, warmup_hours=24.0)
-    long = run_benchmark(controllers=ids, warmup_hours=72.0)
+    short = run_benchmark(Scenario(warmup_hours=24.0), ids)
+    long = run_benchmark(Scenario(warmup_hours=72.0), ids)
     for cid in ids:
         a, b = short.kpis[cid].energy_elec, long.kpis[cid].energy_elec
         assert abs(b - a) / a < 0.005, cid
     # An MPC too (its model is identified over warm-up and period, so the warm-up changes it).
-    mpc_short = run_benchmark(controllers=("mpc",), warmup_hours=24.0).kpis["mpc"].energy_elec
-    mpc_long = run_benchmark(controllers=("mpc",), warmup_hours=72.0).kpis["mpc"].energy_elec
+    mpc_short = run_benchmark(Scenario(warmup_hours=24.0), ("mpc",)).kpis["mpc"].energy_elec
+    mpc_long = run_benchmark(Scenario(warmup_hours=72.0), ("mpc",)).kpis["mpc"].energy_elec
     assert abs(mpc_long - mpc_short) / mpc_short < 0.005
     # Without a warm-up the run starts from the initial 26 °C with the unit off.
-    none = run_benchmark(controllers=ids, warmup_hours=0.0)
+    none = run_benchmark(Scenario(warmup_hours=0.0), ids)
     assert none.warmup_weather == "none"
     assert none.test_run(reference_id()).plant.timeseries["temp_in"].iloc[0] == 26.0
     assert short.test_run(reference_id()).plant.timeseries["temp_in"].iloc[0] != 26.0

@@ -23,7 +23,6 @@ from hvaclab import design
 from hvaclab.bench.kpis import kpis
 from hvaclab.cli import main
 from hvaclab.comfort import default_band
-from hvaclab.control import make
 from hvaclab.errors import InputFileError
 from hvaclab.hardware.analysis import analyze_log
 from hvaclab.hardware.emulator import Emulator, EmulatorThread
@@ -56,10 +55,8 @@ def wait_for(condition, timeout: float, what: str) -> None:
 
 def in_process(controller_id: str, hours: float):
     """The reference: the same controller in hvaclab's own closed loop."""
-    model = design.design_for(controller_id, Plant())
     plant = Plant(initial=WARM)
-    controller = make(controller_id, design=model.result if model else None,
-                      band=default_band(), command_min=plant.heat_pump.command_min)  # fmt: skip
+    controller, _ = design.build(controller_id, plant, band=default_band())
     loop = ClosedLoop(plant, controller)
     loop.advance(hours * 3600.0)
     return kpis(loop.result().plant.timeseries, plant.dt, default_band())

@@ -24,3 +24,24 @@ def test_readme_gives_exactly_two_setup_commands():
 def test_ci_runs_the_readme_test_command_verbatim():
     ci_lines = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     assert _readme_commands()[1] in ci_lines
+
+
+def _python_blocks(path: Path) -> list[str]:
+    return re.findall(r"```python\n(.+?)\n```", path.read_text(encoding="utf-8"), re.S)
+
+
+def test_readme_python_examples_run(monkeypatch, tmp_path):
+    """Every Python block of the README runs as written (the five-line main job first)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    blocks = _python_blocks(ROOT / "README.md")
+    main_job = blocks[0]
+    code = [line for line in main_job.splitlines() if line.strip()]
+    assert len(code) == 5, "the README's main job is five lines of Python"
+    for block in blocks:
+        namespace: dict = {}
+        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own code
+        if "result" in namespace and hasattr(namespace["result"], "recommend"):
+            assert namespace["result"].recommend() == "mpc-economic"

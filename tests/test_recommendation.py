@@ -105,13 +105,14 @@ def test_a_cooling_only_controller_is_never_warmer_than_the_house_without_coolin
     """The free-floating reference bounds every controller's cold discomfort from below (a
     cooling-only unit only takes heat out), on cool early-June days of the synthetic Tirana
     year where the house floats below the band at night."""
+    from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.weather import load_weather
 
     source = load_weather("tirana-year")
     weather = source.select("06-10", 48.0)
     ids = ["on-off", "pi-variable-setpoint", "mpc"]
-    result = run_benchmark(weather, controllers=ids, warmup_source=source)
+    result = run_benchmark(Scenario(weather, warmup_source=source), controllers=ids)
     free = result.free_floating
     assert free is not None and free.discomfort_cold > 1.0  # the house is cool at night
     assert free.compressor_starts == 0  # its energy is the unit's standby alone

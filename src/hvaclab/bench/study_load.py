@@ -17,12 +17,12 @@ import dataclasses
 
 import scipy.optimize
 
-from hvaclab.bench.benchmark import WARMUP_HOURS
 from hvaclab.bench.kpis import kpis
 from hvaclab.control import make, reference_id
 from hvaclab.plant.house import HouseParams, scaled_load
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import run_closed_loop
+from hvaclab.sim.scenario import WARMUP_HOURS
 from hvaclab.units import SECONDS_PER_HOUR
 from hvaclab.weather import Weather, tirana_2023_07
 from hvaclab.weather.core import with_warmup

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from hvaclab.comfort import default_band
-from hvaclab.control import make, role_id
+from hvaclab.control import role_id
+from hvaclab.design import build
 from hvaclab.errors import ConfigError
 from hvaclab.hardware.faults import Faults, in_window
 from hvaclab.hardware.registers import TYPES, Register, RegisterMap, load_map
@@ -120,11 +121,7 @@ class Emulator:
         self.speedup = float(speedup)
         self.faults = faults if faults is not None else Faults()
         self.watchdog = float(watchdog)
-        thermostat = make(
-            role_id("thermostat"),
-            band=default_band(),
-            command_min=self.plant.heat_pump.command_min,
-        )
+        thermostat, _ = build(role_id("thermostat"), self.plant, band=default_band())
         self.loop = ClosedLoop(self.plant, thermostat)
         self._rng = np.random.default_rng(seed)
         self._holding: dict[str, float] = {name: 0.0 for name in self.map.holding}

@@ -34,9 +34,9 @@ from pathlib import Path
 from typing import Any
 
 from hvaclab.comfort import ComfortBand
-from hvaclab.control import Controller, make, spec
+from hvaclab.control import Controller, spec
 from hvaclab.control.base import is_feasible_command
-from hvaclab.design import Design, design, model_file_design
+from hvaclab.design import Design, build, model_file_design
 from hvaclab.errors import ConfigError
 from hvaclab.hardware.chamber import Chamber
 from hvaclab.hardware.link import ModbusLink, UnitError
@@ -44,6 +44,7 @@ from hvaclab.hardware.log import LogStore
 from hvaclab.hardware.registers import RegisterMap
 from hvaclab.ident.excitation import excitation
 from hvaclab.io import read_toml
+from hvaclab.observation import Observation
 from hvaclab.plant.plant import Plant
 from hvaclab.psychro import hum_ratio_from_rel_hum
 from hvaclab.sim import ForecastProvider
@@ -207,15 +208,13 @@ def build_controllers(
     controllers: dict[str, Controller] = {}
     for cid in ids:
         name = spec(cid).design
-        if name is not None and name not in designs:
-            if model is not None and name == "mpc_model":
-                designs[name] = model_file_design(model, cid)
-            else:
-                designs[name] = design(name, plant)
-        result = designs[name].result if name is not None else None
-        controllers[cid] = make(
-            cid, design=result, band=band, command_min=plant.heat_pump.command_min
-        )
+        given = None
+        if name is not None and name not in designs and model is not None:
+            if name == "mpc_model":
+                given = model_file_design(model, cid)
+        controllers[cid], used = build(cid, plant, band=band, design=designs.get(name, given))
+        if used is not None:
+            designs[used.name] = used
     return controllers, designs
 
 
@@ -403,7 +402,7 @@ class Runtime:
 
     # -- control ----------------------------------------------------------------------------
 
-    def _observation(self, time: float, values: dict[str, float], fc) -> dict[str, Any]:
+    def _observation(self, time: float, values: dict[str, float], fc) -> Observation:
         temp_in = values["temp_in"]
         rh = values.get("rel_hum_in", math.nan)
         hum = float(hum_ratio_from_rel_hum(temp_in, rh / 100.0)) if math.isfinite(rh) else math.nan
@@ -411,16 +410,16 @@ class Runtime:
         command = values.get("command", self._command_sent)
         speed = values.get("speed", command)
         running = values.get("running", math.nan)
-        return {
-            "time": time,
-            "temp_in": temp_in,
-            "hum_ratio_in": hum,
-            "temp_out": temp_out if math.isfinite(temp_out) else float(fc.temp_out[0]),
-            "power_elec": values.get("power_elec", math.nan),
-            "speed": speed if math.isfinite(speed) else 0.0,
-            "running": bool(running >= 0.5) if math.isfinite(running) else bool(speed > 0.0),
-            "command": command if math.isfinite(command) else 0.0,
-        }
+        return Observation(
+            time=time,
+            temp_in=temp_in,
+            hum_ratio_in=hum,
+            temp_out=temp_out if math.isfinite(temp_out) else float(fc.temp_out[0]),
+            power_elec=values.get("power_elec", math.nan),
+            speed=speed if math.isfinite(speed) else 0.0,
+            running=bool(running >= 0.5) if math.isfinite(running) else bool(speed > 0.0),
+            command=command if math.isfinite(command) else 0.0,
+        )
 
     def _control(self, instant: float, values: dict[str, float]) -> None:
         cid = self.schedule.at(instant)

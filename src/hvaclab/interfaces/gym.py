@@ -40,11 +40,12 @@ import math
 import numpy as np
 
 from hvaclab.bench.kpis import step_kpis
-from hvaclab.comfort import ComfortBand, default_band
+from hvaclab.comfort import ComfortBand
 from hvaclab.errors import CommandError, ConfigError
 from hvaclab.interfaces import ELECTRICITY_PRICE
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import PlantState
 from hvaclab.sim import ClosedLoop
+from hvaclab.sim.scenario import Scenario
 from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
 
 try:
@@ -86,8 +87,11 @@ class ResidentialCoolingEnv(gymnasium.Env):
         with the generator seeded by ``reset(seed=...)``. ``reset(options={"temp_in": x})``
         overrides it for one episode. [°C]
     weather, house, heat_pump : optional
-        As for :class:`~hvaclab.plant.plant.Plant` (defaults: ``tirana-2023-07``, the
+        As for :class:`~hvaclab.sim.scenario.Scenario` (defaults: ``tirana-2023-07``, the
         default 120 m2 house and 8 kW-class unit).
+    scenario : Scenario, optional
+        The scenario instead (its plant, from the start of its warm-up; its band unless
+        ``band`` is given); then ``weather``, ``house`` and ``heat_pump`` must be left out.
     render_mode : None
         No rendering is offered.
 
@@ -112,6 +116,7 @@ class ResidentialCoolingEnv(gymnasium.Env):
         weather=None,
         house=None,
         heat_pump=None,
+        scenario: Scenario | None = None,
         render_mode: str | None = None,
     ):
 
@@ -120,13 +125,20 @@ class ResidentialCoolingEnv(gymnasium.Env):
         self.render_mode = None
         self.price = _non_negative("price", price)
         self.comfort_weight = _non_negative("comfort_weight", comfort_weight)
-        self.band = band or default_band()
+        if scenario is None:
+            parts = {"weather": weather, "house": house, "heat_pump": heat_pump}
+            scenario = Scenario(**{k: v for k, v in parts.items() if v is not None},
+                                warmup_hours=0.0)  # fmt: skip
+        elif any(v is not None for v in (weather, house, heat_pump)):
+            raise ConfigError("give either a scenario or weather/house/heat_pump, not both")
+        self.scenario = scenario
+        self.band = band or scenario.band
         if self.band.basis != "air":
             raise ConfigError(
                 f"the Gym env scores comfort on the air temperature; band {self.band.label!r} "
                 "is on the operative temperature"
             )
-        self.plant = Plant(house, heat_pump, weather)
+        self.plant = scenario.plant()
         # The one closed loop, without a controller: the agent's action is the override.
         self.loop = ClosedLoop(self.plant)
         dt = self.plant.dt

@@ -51,7 +51,6 @@ from urllib.parse import parse_qsl
 import numpy as np
 
 from hvaclab import __version__
-from hvaclab.bench.benchmark import WARMUP_HOURS
 from hvaclab.bench.kpis import PEAK_WINDOW, discomfort, energy
 from hvaclab.comfort import default_band
 from hvaclab.control import ComfortBand, Controller, make, reference_id, spec
@@ -60,6 +59,7 @@ from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import SOLAR_GRID, HouseParams, house_network, solar_gains
 from hvaclab.plant.plant import Plant, PlantState
 from hvaclab.sim import ClosedLoop, PerfectForecast
+from hvaclab.sim.scenario import WARMUP_HOURS
 from hvaclab.units import JOULES_PER_KWH, KELVIN, SECONDS_PER_HOUR, WATTS_PER_KW
 from hvaclab.weather import Weather, load_weather
 from hvaclab.weather.tirana_year import tirana_year
