@@ -66,7 +66,7 @@ def id_references(path: Path, ids) -> list[str]:
 
 
 #: Packages and modules that must not pick controllers out by id (the registry's job).
-SCANNED = ("bench", "sim", "interfaces", "hardware", "report", "design", "cli.py")
+SCANNED = ("bench", "sim", "interfaces", "hardware", "report", "design", "cli")
 
 
 def test_no_controller_id_appears_outside_the_registry():

@@ -125,3 +125,42 @@ def test_console_script_runs_as_installed(tmp_path):
     assert done.returncode == EXIT_BAD_INPUT
     assert done.stderr.strip() == "error: compressor command 7.0 is outside [0, 1]"
     assert subprocess.run([*cmd, "--version"], capture_output=True, text=True).returncode == 0
+
+
+def test_help_loads_no_command_s_libraries():
+    # Each command imports what it runs when it runs: --help (and the BLAS thread setting,
+    # which counts only before numpy is loaded) must not wait for SciPy or CoolProp.
+    code = (
+        "import sys\n"
+        "from hvaclab.cli import main\n"
+        "assert main(['--help']) == 0\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & "
+        "{'numpy', 'scipy', 'CoolProp', 'pandas', 'matplotlib'}))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "Commands:" in done.stdout
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_every_command_shares_the_one_exit_contract():
+    # The statuses are defined once (hvaclab.cli.common), the hardware commands included.
+    import ast
+    from pathlib import Path
+
+    import hvaclab
+    from hvaclab.cli import app
+
+    names = {c.name or c.callback.__name__ for c in app.registered_commands}
+    assert {"simulate", "benchmark", "sweep", "serve", "validate", "identify"} <= names
+    assert {"emulate", "run", "analyze"} <= names
+    src = Path(hvaclab.__file__).parent
+    defined = [
+        f"{path.relative_to(src)}:{node.lineno}"
+        for path in sorted(src.rglob("*.py"))
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.Assign)
+        for target in node.targets
+        if isinstance(target, ast.Name) and target.id.startswith("EXIT_")
+    ]
+    assert [d.split(":")[0] for d in defined] == [str(Path("cli") / "common.py")] * 4, defined

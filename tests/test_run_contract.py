@@ -381,13 +381,15 @@ def test_short_cycling_warns_above_the_documented_rate():
 
 
 def test_library_warnings_stay_out_of_normal_output(capsys):
-    from hvaclab.cli import _quiet_libraries
+    from hvaclab.cli.common import _quiet_libraries
 
     with _quiet_libraries():
         warnings.warn_explicit(
             "Port 8787 is already in use", UserWarning, "/x/distributed/node.py", 1
         )
-        warnings.warn_explicit("a warning of hvaclab's own", UserWarning, "/x/hvaclab/cli.py", 1)
+        warnings.warn_explicit(
+            "a warning of hvaclab's own", UserWarning, "/x/hvaclab/cli/run.py", 1
+        )
     err = capsys.readouterr().err
     assert "8787" not in err
     assert "warning: a warning of hvaclab's own" in err

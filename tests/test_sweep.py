@@ -26,9 +26,9 @@ from hvaclab.bench.campaign import (
 )
 from hvaclab.bench.store import ResultStore
 from hvaclab.bench.sweep import REPRODUCIBLE_KPIS, run_sweep
+from hvaclab.cli.sweep import sweep_command
 from hvaclab.errors import ConfigError, WeatherError
 from hvaclab.plant.heat_pump import HeatPumpParams
-from hvaclab.report.sweep import sweep_command
 from hvaclab.weather.synthetic import CLIMATES, synthetic_profile
 
 #: Short periods keep each closed-loop run near 0.1 s; the code paths are those of 48 h.

@@ -1,0 +1,308 @@
+"""``hvaclab benchmark``: the study's comparison (identify, run every controller, report)."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hvaclab.cli.common import (
+    RUN,
+    fail_if,
+    log,
+    make_console,
+    model_design,
+    open_output,
+    out_path,
+    started,
+)
+from hvaclab.errors import ConfigError
+
+
+def benchmark(
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+    weather: Annotated[
+        str, typer.Option(help="Bundled profile name, or an .epw or .csv file.")
+    ] = "tirana-2023-07",
+    start: Annotated[str | None, typer.Option(help="First day MM-DD.")] = None,
+    hours: Annotated[float | None, typer.Option(help="Length of the period [h] (48).")] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(help="TOML with [house], [heat_pump], [comfort], [controllers.ID]."),
+    ] = None,
+    controllers: Annotated[
+        str | None, typer.Option(help="Comma-separated controller ids (default: all seven).")
+    ] = None,
+    forecast: Annotated[
+        str, typer.Option(help="perfect, persistence or noisy:RMSE (K).")
+    ] = "perfect",
+    seed: Annotated[int, typer.Option(help="Seed of the noisy forecast.")] = 0,
+    dt: Annotated[float, typer.Option(help="Plant time step [s].")] = 10.0,
+    model: Annotated[
+        Path | None,
+        typer.Option(help="model.json for the MPCs (default: designed on the simulated plant)."),
+    ] = None,
+    max_discomfort: Annotated[
+        float,
+        typer.Option(
+            help="Comfort limit of the recommendation [K h per 48 h of period, in proportion "
+            "for other lengths]; cold the house has without cooling is not counted."
+        ),
+    ] = 0.5,
+    comfort: Annotated[
+        str | None,
+        typer.Option(
+            help="Comfort definition: study (24-27 °C air, the default), en16798-1-i, "
+            "en16798-1-ii, en16798-1-iii (operative); overrides [comfort] of --config."
+        ),
+    ] = None,
+    warmup: Annotated[
+        float,
+        typer.Option(
+            help="Warm-up before the period [h], run with each controller, outside the KPIs."
+        ),
+    ] = 24.0,
+    house: Annotated[
+        str | None,
+        typer.Option(
+            help="House preset: default, insulated, light, heavy, study-load (the study's "
+            "mean cooling); overrides [house] of --config."
+        ),
+    ] = None,
+    sensitivity: Annotated[
+        bool,
+        typer.Option(
+            help="Also rank under EN 16798-1 II and III, on air and operative temperature, "
+            "with and without the end-state correction (three more runs of each controller)."
+        ),
+    ] = False,
+    days: Annotated[
+        float | None,
+        typer.Option(help="Length of the period [d] (instead of --hours; 122 for a season)."),
+    ] = None,
+    resample: Annotated[
+        str | None,
+        typer.Option(
+            help="Interval of the written time series, e.g. 60s (a multiple of --dt; default "
+            "60s for periods longer than 7 days, the plant step otherwise)."
+        ),
+    ] = None,
+    timeseries: Annotated[
+        str | None,
+        typer.Option(
+            help="Format of timeseries/<id>: csv or parquet (default parquet for periods "
+            "longer than 7 days, csv otherwise)."
+        ),
+    ] = None,
+):
+    """The study's comparison in one command: identify, run every controller, report.
+
+    Writes kpis.json, kpis.csv, timeseries/<id>.csv, PNG figures and report.html to --out;
+    a period longer than 7 days (a season: --start 06-01 --days 122) adds its month-by-month
+    KPIs, weekly savings and season figures.
+    """
+    from rich.progress import Progress
+
+    from hvaclab.bench.benchmark import check_step, check_warmup, parse_controllers, run_benchmark
+    from hvaclab.bench.config import BenchmarkConfig, load_config
+    from hvaclab.bench.sensitivity import ranking_sensitivity
+    from hvaclab.comfort import comfort_definition
+    from hvaclab.control import spec
+    from hvaclab.control.registry import check_settings
+    from hvaclab.parallel import Background
+    from hvaclab.plant.house import HouseParams, house_preset
+    from hvaclab.report.files import EarlyFiles, start_figure_worker, write_benchmark
+    from hvaclab.sim import forecast_provider
+    from hvaclab.weather import load_weather
+    from hvaclab.weather.core import with_warmup
+
+    # Every input is checked before any work starts or any file is written.
+    out_dir = out_path(out, "benchmark")
+    ids = parse_controllers(controllers)
+    settings = load_config(config) if config is not None else BenchmarkConfig()
+    for cid in ids:  # names and values of every controller's settings, before any work
+        check_settings(cid, settings.controllers.get(cid, {}))
+    if comfort is not None:
+        settings = dataclasses.replace(settings, band=comfort_definition(comfort))
+    if house is not None:
+        settings = dataclasses.replace(settings, house=house_preset(house))
+    from hvaclab.bench import season
+
+    hours = season.season_hours(days, hours)
+    source = load_weather(weather)
+    wx = source.select(start, 48.0 if hours is None else hours)
+    long_run = season.is_long(wx.duration / 3600.0)
+    step = _seconds(resample, "--resample") if resample is not None else None
+    if step is None and long_run:
+        step = season.RESAMPLE_DEFAULT
+    if timeseries is not None and timeseries not in ("csv", "parquet"):
+        raise ConfigError(f"--timeseries {timeseries!r}: expected csv or parquet")
+    ts_format = timeseries or ("parquet" if long_run else "csv")
+    forecast_provider(forecast, wx, seed=seed)
+    check_step(dt, wx.duration)
+    if step is not None:
+        season.check_resample(step, dt)
+    check_warmup(warmup, dt)  # --warmup checked before any work
+    with_warmup(wx, warmup, source)
+    if not (math.isfinite(max_discomfort) and max_discomfort >= 0.0):
+        raise ConfigError(f"--max-discomfort {max_discomfort} K h must be a finite number >= 0")
+    given = {}
+    if model is not None:
+        users = [c for c in ids if spec(c).design == "mpc_model"]
+        if not users:
+            raise ConfigError(
+                "--model: none of the controllers is built from a model file's model "
+                "(hvaclab.design.mpc_model)"
+            )
+        loaded = model_design(model, users[0])
+        given[loaded.name] = loaded
+    output = open_output(out_dir, "benchmark")  # a folder that cannot be written: an error now
+
+    with contextlib.closing(output), Background(initializer=start_figure_worker) as pool:
+        # Figures and time series are drawn and written by forked workers as their data
+        # come, while the next design or controller runs here.
+        early = EarlyFiles(output.staging, pool, band=settings.band, warmup_hours=warmup,
+                           timeseries_format=ts_format)  # fmt: skip
+        early.weather(wx)
+        t0 = time.perf_counter()
+        n_designs = len({spec(c).design for c in ids} - {None} - set(given))
+        log.info("benchmark: started (%d controllers)", len(ids))
+        with Progress(transient=True) as bar:
+            task = bar.add_task("benchmark", total=1 + n_designs + len(ids))
+
+            def tick(label):
+                log.info("benchmark: %s done", label)
+                bar.update(task, advance=1, description=label)
+
+            result = run_benchmark(
+                wx, settings, ids, forecast=forecast, seed=seed, dt=dt, progress=tick,
+                designs=given, warmup_hours=warmup, warmup_source=source, resample_step=step,
+                on_study=lambda study: early.identification(study, wx), on_run=early.run,
+            )  # fmt: skip
+            table = None
+            ran = [c for c in ids if c in result.runs]
+            if sensitivity and ran:
+                table = ranking_sensitivity(
+                    wx, settings, ran, max_discomfort=max_discomfort, designs=result.designs,
+                    forecast=forecast, seed=seed, dt=dt, warmup_hours=warmup,
+                    warmup_source=source,
+                )  # fmt: skip
+        compute = time.perf_counter() - t0
+        preset = house or ("default" if settings.house == HouseParams() else None)
+        write_benchmark(
+            result, output, max_discomfort=max_discomfort, sensitivity=table,
+            started=started(), compute_time=compute, command_line=RUN["command_line"],
+            weather_source=weather, house_preset=preset, timeseries_format=ts_format,
+            early=early,
+        )  # fmt: skip
+    wall = time.perf_counter() - started()
+    console = _print_benchmark(result, out_dir, wall, max_discomfort, compute)
+    fail_if(result.failures, console, "controller(s)")
+
+
+def _seconds(text: str, option: str) -> float:
+    """``"60s"``, ``"60"`` or ``"2min"`` as seconds."""
+    raw = text.strip().lower()
+    factor = 1.0
+    for suffix, scale in (("min", 60.0), ("s", 1.0), ("h", 3600.0)):
+        if raw.endswith(suffix):
+            raw, factor = raw[: -len(suffix)].strip(), scale
+            break
+    try:
+        value = float(raw) * factor
+    except ValueError:
+        raise ConfigError(f"{option} {text!r} is not a duration (say 60s, 60 or 2min)") from None
+    if not (math.isfinite(value) and value > 0):
+        raise ConfigError(f"{option} {text!r} must be a positive duration")
+    return value
+
+
+def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, compute: float):
+    from rich.table import Table
+    from rich.text import Text
+
+    from hvaclab.bench.ranking import LIMIT_HOURS, draws, recommend
+
+    table_data = result.kpi_table()
+    limit = result.comfort_limit(max_discomfort)
+    best = recommend(table_data, limit)
+    wx = result.weather
+    band = result.config.band.label
+    title = (
+        f"hvaclab benchmark: {wx.name}, {wx.duration / 3600:g} h after a "
+        f"{result.warmup_hours:g} h warm-up ({result.warmup_weather}); comfort {band}"
+    )
+    table = Table(title=Text(title))
+    free = result.free_floating
+    cold_alone = result.cold_without_cooling  # then a controller's "own" discomfort differs
+    columns = (
+        ("controller", None), ("energy [kWh]", "energy_elec"),
+        ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
+        ("discomfort [K h]", "discomfort"),
+        *((("own [K h]", "discomfort_attributable"),) if cold_alone else ()),
+        ("mean T_in [°C]", "temp_in_mean"),
+        ("starts", "compressor_starts"), ("peak [kW]", "power_elec_peak_15min"),
+    )  # fmt: skip
+    width = max((len(c) for c in table_data), default=10) + 2  # ids are never cut
+    for name, _ in columns:
+        if name == "controller":
+            table.add_column(Text(name), justify="right", no_wrap=True, min_width=width)
+        else:
+            table.add_column(Text(name), justify="right")
+    for cid, k in table_data.items():
+        mark = " *" if cid == best else ""
+        cells = [f"{k[key]:.0f}" if key == "compressor_starts" else f"{k[key]:.2f}"
+                 for _, key in columns[1:]]  # fmt: skip
+        table.add_row(Text(cid + mark), *(Text(c) for c in cells))
+    console = make_console()
+    console.print(table)
+    counted = (
+        f" of its own (below the band: beyond the {free.discomfort_cold:.1f} K h of the house "
+        "without cooling)"
+        if free is not None and cold_alone
+        else ""
+    )
+    per = (
+        ""
+        if abs(wx.duration / 3600 - LIMIT_HOURS) < 1e-9
+        else f" ({max_discomfort:g} K h per {LIMIT_HOURS:g} h)"
+    )
+    if best is not None:
+        rule = f"least corrected energy with discomfort <= {limit:.3g} K h{per}{counted}"
+        tied = draws(table_data, limit)
+        tie = (
+            f"; a draw with {', '.join(tied)} (within the correction's uncertainty)"
+            if tied
+            else ""
+        )
+        console.print(Text(f"* recommended: {rule}{tie}"))
+    else:
+        console.print(
+            Text(f"no recommendation: no controller kept discomfort <= {limit:.3g} K h{per}"
+                 f"{counted}")
+        )  # fmt: skip
+    designed = ", ".join(
+        f"{name} ({'on this plant' if rec['designed_on_simulated_plant'] else rec['source']})"
+        for name, rec in result.models().items()
+    )
+    if designed:
+        console.print(Text(f"models: {designed}"))
+    from hvaclab.bench.kpis import short_cycling
+
+    hours = result.weather.duration / 3600.0
+    for cid, k in table_data.items():
+        warning = short_cycling(int(k["compressor_starts"]), hours, cid)
+        if warning:
+            console.print(Text(f"warning: {warning}"))
+    console.print(
+        Text(
+            f"wrote {out_dir}/report.html, kpis.json, kpis.csv, timeseries/, figures in "
+            f"{wall:.1f} s (designs and runs {compute:.1f} s)"
+        )
+    )
+    return console

@@ -1,0 +1,103 @@
+"""``hvaclab emulate``: the virtual plant as a Modbus TCP device (docs/hardware.md)."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hvaclab.cli.common import EXIT_INTERRUPTED, need_pymodbus
+from hvaclab.errors import ConfigError
+
+
+def emulate(
+    modbus_port: Annotated[int, typer.Option(help="TCP port to serve Modbus on.")] = 5020,
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    speedup: Annotated[float, typer.Option(help="Simulated seconds per wall second.")] = 1.0,
+    weather: Annotated[
+        str, typer.Option(help="Bundled profile name, or an .epw or .csv file.")
+    ] = "tirana-2023-07",
+    start: Annotated[str | None, typer.Option(help="First day MM-DD of the period.")] = None,
+    hours: Annotated[float | None, typer.Option(help="Length of the period [h].")] = None,
+    dt: Annotated[float, typer.Option(help="Plant time step [s].")] = 10.0,
+    temp_in: Annotated[
+        float, typer.Option(help="Initial indoor air and mass temperature [°C].")
+    ] = 26.0,
+    faults: Annotated[
+        Path | None, typer.Option(help="TOML file of faults to inject (docs/hardware.md).")
+    ] = None,
+    register_map: Annotated[
+        Path | None, typer.Option("--map", help="Register map to serve (default: the emulator's).")
+    ] = None,
+    hold: Annotated[
+        bool, typer.Option(help="Keep the clock at 0 until enable is first set to 1.")
+    ] = False,
+    watchdog: Annotated[
+        float,
+        typer.Option(
+            help="Fall back to the own thermostat after this long without a "
+            "write [s, simulated]; 0: never."
+        ),
+    ] = 300.0,
+    seed: Annotated[int, typer.Option(help="Seed of the sensor noise.")] = 0,
+    print_map: Annotated[bool, typer.Option(help="Print the register map and exit.")] = False,
+):
+    """Serve the virtual plant as a Modbus TCP device (register map: docs/hardware.md).
+
+    Runs until interrupted (Ctrl-C: exit status 130, SIGTERM: 0).
+    """
+    import asyncio
+
+    need_pymodbus("emulate")
+    from hvaclab.hardware.emulator import Emulator
+    from hvaclab.hardware.faults import load_faults
+    from hvaclab.hardware.registers import load_map
+    from hvaclab.plant.plant import Plant
+    from hvaclab.weather import load_weather
+
+    reg_map = load_map(register_map)
+    if print_map:
+        print(reg_map.describe())
+        return
+    if not 0 < modbus_port < 65536:
+        raise ConfigError(f"--modbus-port {modbus_port} is outside 1..65535")
+    injected = load_faults(faults) if faults is not None else None
+    from hvaclab.plant.plant import PlantState
+
+    initial = PlantState(temp_in=temp_in, temp_mass=temp_in)
+    plant = Plant(weather=load_weather(weather, start=start, hours=hours), dt=dt, initial=initial)
+    emu = Emulator(plant, register_map=reg_map, speedup=speedup, faults=injected, hold=hold,
+                   watchdog=watchdog, seed=seed)  # fmt: skip
+
+    def ready() -> None:
+        what = f"{plant.weather.name}, {plant.n_steps * plant.dt / 3600:g} h, x{speedup:g}"
+        extra = ", faults on" if injected is not None and injected.any else ""
+        extra += ", clock held until enable" if hold else ""
+        print(f"serving {reg_map.name} on {host}:{modbus_port} ({what}{extra})", flush=True)
+
+    stopped = {"signal": None}
+
+    def on_signal(signum, _frame) -> None:
+        stopped["signal"] = signum
+        emu.stop()
+
+    async def main() -> None:
+        task = asyncio.create_task(emu.serve(host, modbus_port, ready=ready))
+        await task
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        asyncio.run(main())
+    except OSError as exc:
+        raise ConfigError(
+            f"cannot listen on {host}:{modbus_port}: {exc.strerror or exc}"
+        ) from None
+    except RuntimeError as exc:  # pymodbus: "Could not start listen, please check address."
+        raise ConfigError(f"cannot listen on {host}:{modbus_port}: {exc}") from None
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if stopped["signal"] == signal.SIGINT:
+        raise typer.Exit(EXIT_INTERRUPTED)

@@ -1,0 +1,220 @@
+"""``hvaclab simulate``: one run of the plant, open or closed loop, its summary and figure."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hvaclab import __version__
+from hvaclab.cli.common import RUN, log, make_console, model_design, open_output, out_path, started
+
+
+def simulate(
+    speed: Annotated[
+        float | None,
+        typer.Option(help="Constant compressor command in [0, 1] (0 = off, 0.23..1 running)."),
+    ] = None,
+    speed_profile: Annotated[
+        Path | None,
+        typer.Option(help="CSV with columns time [s], command [-] (held until the next row)."),
+    ] = None,
+    controller: Annotated[
+        str | None, typer.Option(help="Closed loop with this controller id (see --list).")
+    ] = None,
+    forecast: Annotated[
+        str, typer.Option(help="Forecast for the controller: perfect, persistence, noisy:RMSE.")
+    ] = "perfect",
+    seed: Annotated[int, typer.Option(help="Seed of the noisy forecast.")] = 0,
+    hours: Annotated[
+        float | None, typer.Option(help="Length of the period [h] (default 48).")
+    ] = None,
+    weather: Annotated[
+        str, typer.Option(help="Bundled profile name, or an .epw or .csv file.")
+    ] = "tirana-2023-07",
+    start: Annotated[
+        str | None, typer.Option(help="First day MM-DD (default: the start of the data).")
+    ] = None,
+    dt: Annotated[float, typer.Option(help="Plant time step [s].")] = 10.0,
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+    model: Annotated[
+        Path | None,
+        typer.Option(
+            help="model.json for a model-based controller (default: design it on the "
+            "simulated plant)."
+        ),
+    ] = None,
+    comfort: Annotated[
+        str | None,
+        typer.Option(
+            help="Comfort definition of the KPIs and the controller: study (24-27 °C air, "
+            "the default), en16798-1-i, en16798-1-ii, en16798-1-iii (operative)."
+        ),
+    ] = None,
+    list_controllers: Annotated[
+        bool, typer.Option("--list", help="List the controller ids and exit.")
+    ] = False,
+):
+    """One run of the plant, open loop (--speed, --speed-profile) or closed loop (--controller).
+
+    A model-based controller is designed on the simulated plant (its weather period, house and
+    unit) unless --model is given. A closed-loop run reports the benchmark's KPIs. Writes
+    timeseries.csv, summary.json and simulate.png to --out.
+    """
+    from hvaclab import io
+    from hvaclab.bench.benchmark import check_step
+    from hvaclab.bench.kpis import KPI_UNITS, kpis, short_cycling, stored_heat_change
+    from hvaclab.bench.provenance import controller_settings, model_order, provenance
+    from hvaclab.comfort import comfort_definition, default_band
+    from hvaclab.control import make, registered, spec
+    from hvaclab.design import design as run_design
+    from hvaclab.errors import CommandError
+    from hvaclab.plant.plant import Plant, check_command
+    from hvaclab.sim import forecast_provider, run_closed_loop
+    from hvaclab.units import SECONDS_PER_HOUR
+    from hvaclab.weather import load_weather
+
+    if list_controllers:
+        print("\n".join(registered()))
+        return
+    given = [v is not None for v in (speed, speed_profile, controller)]
+    if sum(given) != 1:
+        raise CommandError("give exactly one of --speed, --speed-profile and --controller")
+    out_dir = out_path(out, "simulate")
+    # Check every input before any work or any file is written.
+    if speed is not None:
+        check_command(speed)
+    profile = io.read_command_profile(speed_profile) if speed_profile is not None else None
+    wx = load_weather(weather, start=start, hours=48.0 if hours is None else hours)
+    check_step(dt, wx.duration)
+    band = comfort_definition(comfort) if comfort is not None else default_band()
+    design_name = spec(controller).design if controller is not None else None
+    if model is not None and controller is None:
+        raise CommandError("--model needs --controller")
+    loaded = model_design(model, controller) if model is not None and controller else None
+    provider = forecast_provider(forecast, wx, seed=seed) if controller is not None else None
+    output = open_output(out_dir, "simulate")
+    with contextlib.closing(output):
+        t0 = time.perf_counter()
+        plant = Plant(weather=wx, dt=dt)
+        log.info("simulate: %g h at %g s steps started", wx.duration / SECONDS_PER_HOUR, dt)
+        settings: dict = {}
+        models: dict = {}
+        warning = None
+        if controller is not None:
+            used = loaded
+            if design_name is not None and used is None:
+                log.info("simulate: design %s", design_name)
+                used = run_design(design_name, plant)  # on the plant it will run on
+            ctrl = make(
+                controller,
+                design=used.result if used is not None else None,
+                band=band,
+                command_min=plant.heat_pump.command_min,
+            )
+            settings = {controller: controller_settings(controller, ctrl)}
+            log.info("simulate: closed loop with %s", controller)
+            closed = run_closed_loop(ctrl, plant, provider, seed=seed)
+            result, summary, frame = closed.plant, closed.summary(), closed.timeseries
+            ts = result.timeseries
+            change = stored_heat_change(
+                ts.iloc[0], result.final, plant.network, plant.house.moisture_capacity
+            )
+            # The benchmark's KPIs, from the same function (bench.kpis).
+            k = kpis(ts, plant.dt, band, closed.controller_log, heat_stored_change=change)
+            summary["kpis"] = k.to_dict()
+            summary["kpi_units"] = dict(KPI_UNITS)
+            summary["comfort"] = band.to_dict()
+            warning = short_cycling(k.compressor_starts, summary["hours"], controller)
+            command_info = {"controller": ctrl.id, "forecast": forecast, "seed": seed}
+            if used is not None:
+                summary["models"] = {used.name: used.provenance(simulated=plant)}
+                models = {used.name: {**used.provenance(simulated=plant),
+                                      "order": model_order(used.result)}}  # fmt: skip
+        else:
+            commands = io.hold_profile(*profile, plant.n_steps, plant.dt) if profile else speed
+            result = plant.run(commands)
+            summary, frame = result.summary(), result.timeseries
+            command_info = {"profile": str(speed_profile)} if profile else {"constant": speed}
+        compute = time.perf_counter() - t0
+
+        summary["energy_balance"] = result.energy_balance()
+        summary["hvaclab_version"] = __version__
+        summary["command"] = command_info
+        summary["warnings"] = [warning] if warning else []
+        stage = output.staging
+        io.write_frame_csv(stage / "timeseries.csv", frame)
+        from hvaclab.report.figures import plot_plant_run, save_figure
+
+        save_figure(
+            plot_plant_run(result, band=band, title=controller), stage / "simulate.png"
+        )  # the benchmark's run figure: comfort band, controller named
+        wall = time.perf_counter() - started()
+        summary["wall_time_s"] = wall
+        summary["compute_time_s"] = compute
+        summary["provenance"] = provenance(
+            command_line=RUN["command_line"], weather=wx, weather_source=weather, dt=dt,
+            house=plant.house, heat_pump=plant.heat_pump, band=band, controllers=settings,
+            models=models, seeds={"forecast": seed, "controller": seed} if controller else {},
+            wall_time_s=wall, compute_time_s=compute, house_preset="default",
+            heat_pump_preset="default",
+        )  # fmt: skip
+        io.write_json(stage / "summary.json", summary)
+        output.commit()
+    _print_summary(summary, out_dir)
+
+
+def _print_summary(summary: dict, out_dir: Path) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    what = summary["command"].get("controller")
+    title = f"hvaclab simulate: {summary['weather']}, {summary['hours']:g} h"
+    if what is not None:
+        title += f", {what} ({summary['command']['forecast']} forecast), comfort "
+        title += summary["comfort"]["name"]
+    table = Table(title=Text(title))
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    rows = [
+        ("electrical energy [kWh]", f"{summary['energy_elec']:.2f}"),
+        ("cooling energy [kWh]", f"{summary['energy_cool']:.2f}"),
+        ("  of which latent [kWh]", f"{summary['energy_lat']:.2f}"),
+        ("condenser heat [kWh]", f"{summary['energy_cond']:.2f}"),
+        ("house heat gain [kWh]", f"{summary['energy_house']:.2f}"),
+        ("mean electrical power [kW]", f"{summary['power_elec_mean']:.3f}"),
+        ("mean cooling power [kW]", f"{summary['power_cool_mean']:.3f}"),
+        ("seasonal COP [-]", f"{summary['cop_seasonal'] or 0:.2f}"),
+        (
+            "indoor air mean / min / max [°C]",
+            f"{summary['temp_in_mean']:.2f} / {summary['temp_in_min']:.2f} / "
+            f"{summary['temp_in_max']:.2f}",
+        ),
+        ("indoor RH mean [%]", f"{summary['rel_hum_in_mean']:.1f}"),
+        ("compressor starts", str(summary["compressor_starts"])),
+    ]
+    k = summary.get("kpis")
+    if k is not None:  # a closed loop: the benchmark's KPIs
+        rows += [
+            ("discomfort [K h]", f"{k['discomfort']:.2f}"),
+            ("time in band [%]", f"{k['time_in_band']:.1f}"),
+            ("worst violation [K]", f"{k['violation_max']:.2f}"),
+            ("peak 15 min [kW]", f"{k['power_elec_peak_15min']:.2f}"),
+            ("COP [-]", f"{k['cop_mean']:.2f}"),
+            ("heat stored over the period [kWh th]", f"{k['heat_stored_change']:+.2f}"),
+            ("controller step p99 [us]", f"{k['solve_time_us_p99']:.0f}"),
+        ]
+    rows += [
+        ("wall time [s]", f"{summary['wall_time_s']:.2f}"),
+        ("compute time [s]", f"{summary['compute_time_s']:.2f}"),
+    ]
+    for name, value in rows:
+        table.add_row(Text(name), Text(value))
+    console = make_console()
+    console.print(table)
+    for warning in summary.get("warnings", []):
+        console.print(Text(f"warning: {warning}"))
+    console.print(f"wrote {out_dir}/timeseries.csv, summary.json, simulate.png")

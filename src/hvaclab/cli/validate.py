@@ -1,0 +1,124 @@
+"""``hvaclab validate``: the plant's steady states beside ASHPC and an independent reference."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hvaclab.cli.common import log, make_console, open_output, out_path, started
+
+
+def validate(
+    out: Annotated[Path | None, typer.Option(help="Output folder.")] = None,
+):
+    """The plant's steady states beside ASHPC (the study's Table 1) and an independent reference.
+
+    The reference is EnergyPlus's variable-speed DX coil curves (HeatPumpVSAS.idf), which share
+    no code with the plant; also prints the plant's EN 14825 SEER and EER at points A-D.
+    """
+    out_dir = out_path(out, "validate")
+    output = open_output(out_dir, "validate")
+    with contextlib.closing(output):
+        data = _validate_files(output)
+    wall = time.perf_counter() - started()
+    _print_validation(out_dir, wall, *data)
+
+
+def _validate_files(output) -> tuple:
+    import pandas as pd
+
+    from hvaclab import io
+    from hvaclab.report.figures import plot_validation, save_figure
+    from hvaclab.sizing.seer import REFERENCE_COMPARED, reference_comparison, seer
+    from hvaclab.sizing.validation import COMPARED, flat_rows, sweep_outdoor, validation_table
+
+    log.info("validate: started")
+    out_dir = output.staging
+    rows = validation_table()
+    sweep = sweep_outdoor()
+    comparison = reference_comparison()
+    rating = seer()
+    flat = flat_rows(
+        rows, ("temp_out", "temp_in", "speed", "rel_hum"), ("ashpc", "plant"), COMPARED
+    )
+    ref_flat = flat_rows(
+        comparison["rows"], ("temp_out", "command", "speed", "capacity_fraction"),
+        ("plant", "reference"), REFERENCE_COMPARED,
+    )  # fmt: skip
+    io.write_frame_csv(out_dir / "validation.csv", pd.DataFrame(flat).set_index("temp_out"))
+    io.write_frame_csv(out_dir / "reference.csv", pd.DataFrame(ref_flat).set_index("temp_out"))
+    io.write_json(
+        out_dir / "validation.json", {"points": rows, "reference": comparison, "seer": rating}
+    )
+    save_figure(plot_validation(sweep), out_dir / "validation.png")
+    output.commit()
+    return rows, comparison, rating
+
+
+def _print_validation(out_dir: Path, wall: float, rows, comparison, rating) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text("hvaclab validate: ASHPC / plant [kW], plant vs ASHPC [%]"))
+    for name in ("T_out °C", "u", "cooling", "compressor", "condenser"):
+        table.add_column(Text(name), justify="right")
+    for row in rows:
+        a, p, e = row["ashpc"], row["plant"], row["error_pct"]
+        cells = [f"{row['temp_out']:g}", f"{row['speed']:g}" + (" *" if row["warning"] else "")]
+        cells += [
+            f"{a[k] / 1e3:.2f} / {p[k] / 1e3:.2f} {e[k]:+.1f}%"
+            for k in ("power_cool", "power_comp", "power_cond")
+        ]
+        table.add_row(*(Text(c) for c in cells))
+    console = make_console()
+    console.print(table)
+    if any(row["warning"] for row in rows):
+        console.print(Text("* ASHPC extrapolates: the balance lies outside the map's envelope"))
+
+    ref_table = Table(
+        title=Text(
+            "independent reference (EnergyPlus HeatPumpVSAS.idf variable-speed DX coil): "
+            "plant / reference, plant vs reference [%]"
+        )
+    )
+    for name in ("T_out °C", "u", "capacity [kW]", "power w/o indoor fan [kW]", "COP"):
+        ref_table.add_column(Text(name), justify="right")
+    for row in comparison["rows"]:
+        p, r, e = row["plant"], row["reference"], row["error_pct"]
+        ref_table.add_row(
+            Text(f"{row['temp_out']:g}"),
+            Text(f"{row['command']:g}"),
+            Text(f"{p['capacity'] / 1e3:.2f} / {r['capacity'] / 1e3:.2f} {e['capacity']:+.1f}%"),
+            Text(f"{p['power'] / 1e3:.2f} / {r['power'] / 1e3:.2f} {e['power']:+.1f}%"),
+            Text(f"{p['cop']:.2f} / {r['cop']:.2f} {e['cop']:+.1f}%"),
+        )
+    console.print(ref_table)
+    console.print(
+        Text(
+            f"reference scaled by {comparison['scale_factor']:.4f} (rated "
+            f"{comparison['rated_capacity'] / 1e3:.2f} kW at 26.67 °C / 19.44 °C wet bulb, "
+            f"35 °C, full speed); indoor {comparison['temp_in']:g} °C / "
+            f"{comparison['temp_wb_in']:g} °C wet bulb"
+        )
+    )
+    eers = ", ".join(
+        f"{p['name']} {p['eer']:.2f}" + (f" (cycles, CR {p['cr']:.2f})" if p["cr"] < 1.0 else "")
+        for p in rating["points"]
+    )
+    console.print(
+        Text(
+            f"EN 14825 ({rating['appliance']}, Cd {rating['cd']:g}, reference cooling season of "
+            f"Reg. (EU) 206/2012): SEER {rating['seer']:.2f}, SEERon {rating['seer_on']:.2f}, "
+            f"Pdesignc {rating['p_design'] / 1e3:.2f} kW; EER {eers}"
+        )
+    )
+    console.print(
+        Text(
+            f"wrote {out_dir}/validation.csv, reference.csv, validation.json, validation.png "
+            f"in {wall:.2f} s"
+        )
+    )
