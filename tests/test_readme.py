@@ -42,6 +42,6 @@ def test_readme_python_examples_run(monkeypatch, tmp_path):
     assert len(code) == 5, "the README's main job is five lines of Python"
     for block in blocks:
         namespace: dict = {}
-        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own code
+        exec(compile(block, "README.md", "exec"), namespace)
         if "result" in namespace and hasattr(namespace["result"], "recommend"):
             assert namespace["result"].recommend() == "mpc-economic"
