@@ -371,7 +371,7 @@ def test_every_column_unit_is_the_glossarys():
 
 
 def test_plant_columns_are_the_column_unit_table():
-    from hvaclab.plant.plant import COLUMNS
+    from hvaclab.plant.result import COLUMNS
 
     plant = Plant()
     ts = plant.run(0.5).timeseries

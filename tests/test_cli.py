@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from hvaclab.cli import EXIT_BAD_INPUT, main
-from hvaclab.plant.plant import COLUMNS
+from hvaclab.plant.result import COLUMNS
 
 
 @pytest.fixture(scope="module")

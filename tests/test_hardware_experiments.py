@@ -31,7 +31,8 @@ from hvaclab.hardware.registers import emulator_map_path
 from hvaclab.hardware.runtime import Excitation, build_controllers, load_schedule
 from hvaclab.model import load_model
 from hvaclab.plant.house import HouseParams
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.weather import load_weather
 
 ROOT = Path(__file__).resolve().parents[1]

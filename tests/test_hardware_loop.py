@@ -31,7 +31,8 @@ from hvaclab.hardware.link import ModbusLink
 from hvaclab.hardware.log import LogStore, read_log
 from hvaclab.hardware.registers import load_map
 from hvaclab.hardware.runtime import Runtime, Schedule, build_controllers
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop, PerfectForecast
 
 SRC = Path(__file__).resolve().parents[1] / "src"

@@ -20,8 +20,8 @@ from hvaclab.plant.heat_pump import (
     speed_to_command,
 )
 from hvaclab.plant.performance_map import QUANTITIES, performance_map
-from hvaclab.plant.plant import steady_state
 from hvaclab.plant.refrigerant import cycle_properties
+from hvaclab.plant.steady import steady_state
 
 HP = HeatPumpParams()
 #: Room air at the rating point, 27 °C / 50 % RH. [kg/kg]

@@ -248,7 +248,7 @@ def test_bad_settings(models, kwargs, match):
 def test_identified_power_model_matches_the_units_steady_power(models, speed, temp_out):
     # Fitted to interval means it predicts the steady power; fitted to each sample's first
     # plant step it lagged every command change (25 % high at minimum speed).
-    from hvaclab.plant.plant import steady_state
+    from hvaclab.plant.steady import steady_state
 
     power = models.power
     real = steady_state(speed, 26.5, temp_out, 0.0105)["power_elec"]

@@ -14,7 +14,10 @@ import pytest
 
 from hvaclab.errors import CommandError, ConfigError, HvaclabError
 from hvaclab.plant.heat_pump import HeatPumpParams
-from hvaclab.plant.plant import COLUMNS, Plant, PlantState, steady_state
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.result import COLUMNS
+from hvaclab.plant.state import PlantState
+from hvaclab.plant.steady import steady_state
 from hvaclab.weather import Weather
 
 HP = HeatPumpParams()

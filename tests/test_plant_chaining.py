@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 
 from hvaclab.errors import ConfigError
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.weather import tirana_2023_07
 
 WEATHER = tirana_2023_07()  # 48 h, 15-minute stamps, uniform pressure, sun

@@ -16,7 +16,7 @@ import pytest
 from hvaclab.cli import main
 from hvaclab.errors import ConfigError
 from hvaclab.plant.heat_pump import HeatPumpParams
-from hvaclab.plant.plant import steady_state
+from hvaclab.plant.steady import steady_state
 from hvaclab.sizing import reference, seer
 from hvaclab.sizing.reference import (
     HEAT_PUMP_VSAS,

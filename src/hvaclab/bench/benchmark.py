@@ -29,7 +29,8 @@ from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult
 from hvaclab.parallel import fork_map
-from hvaclab.plant.plant import Plant, PlantResult
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.result import PlantResult
 from hvaclab.sim import ClosedLoopResult, forecast_provider, run_closed_loop
 from hvaclab.units import SECONDS_PER_HOUR
 from hvaclab.weather import Weather, tirana_2023_07

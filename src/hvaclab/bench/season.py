@@ -46,7 +46,7 @@ MONTHLY_UNITS = {
 
 
 def resample_result(result, step: float):
-    """A plant result (:class:`~hvaclab.plant.plant.PlantResult`) with its time series
+    """A plant result (:class:`~hvaclab.plant.result.PlantResult`) with its time series
     :func:`resample`-d from its own step to ``step``. [s]"""
     small = resample(result.timeseries, result.dt, step)
     return dataclasses.replace(result, timeseries=small, dt=step)

@@ -35,7 +35,8 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.units import SECONDS_PER_HOUR
 from hvaclab.weather import Weather
 

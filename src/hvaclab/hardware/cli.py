@@ -87,7 +87,7 @@ def emulate(
     if not 0 < modbus_port < 65536:
         raise ConfigError(f"--modbus-port {modbus_port} is outside 1..65535")
     injected = load_faults(faults) if faults is not None else None
-    from hvaclab.plant.plant import PlantState
+    from hvaclab.plant.state import PlantState
 
     initial = PlantState(temp_in=temp_in, temp_mass=temp_in)
     plant = Plant(weather=_weather(weather, start, hours), dt=dt, initial=initial)

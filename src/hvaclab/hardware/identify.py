@@ -54,7 +54,8 @@ from hvaclab.ident.excitation import INPUTS
 from hvaclab.ident.pipeline import IdentificationResult, identify
 from hvaclab.io import write_frame_csv, write_json
 from hvaclab.model import save_model
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.weather import load_weather
 
 #: Outputs a unit measures (its registers), identified from its log.

@@ -43,7 +43,8 @@ from hvaclab.bench.kpis import step_kpis
 from hvaclab.comfort import ComfortBand, default_band
 from hvaclab.errors import CommandError, ConfigError
 from hvaclab.interfaces import ELECTRICITY_PRICE
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop
 from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
 

@@ -58,7 +58,8 @@ from hvaclab.control import ComfortBand, Controller, make, reference_id, spec
 from hvaclab.errors import ConfigError, HvaclabError
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import SOLAR_GRID, HouseParams, house_network, solar_gains
-from hvaclab.plant.plant import Plant, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop, PerfectForecast
 from hvaclab.units import JOULES_PER_KWH, KELVIN, SECONDS_PER_HOUR, WATTS_PER_KW
 from hvaclab.weather import Weather, load_weather

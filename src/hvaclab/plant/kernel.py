@@ -1,6 +1,6 @@
 """
 The plant's time loop compiled with numba: the same arithmetic as
-:meth:`hvaclab.plant.plant.Plant._simulate_reference`, in the same order, on numpy arrays.
+:func:`hvaclab.plant.reference.run_steps`, in the same order, on numpy arrays.
 
 The pure-Python loop stays the reference (``Plant(fast=False)``); ``tests/test_kernel.py``
 checks that both give the same trajectory to 1e-9 for constant, stepped and cycling commands.
@@ -10,7 +10,7 @@ only load it. Without numba installed, :data:`AVAILABLE` is False and the plant 
 reference loop.
 
 State and parameter vectors are flat ``float64`` arrays; their layouts are the ``STATE_*`` and
-``PAR_*`` indices below, filled by :class:`~hvaclab.plant.plant.Plant`.
+``PAR_*`` indices below, filled by :mod:`hvaclab.plant.packing`.
 """
 
 from __future__ import annotations

@@ -21,32 +21,24 @@ the step's midpoint) and advances, in order:
 Each logged row describes the step that starts at its time: states at the start of the step,
 flows averaged over the step. Energy balances therefore close exactly, with the refrigerant
 side's stored energy and the house's stored heat accounted for
-(:meth:`PlantResult.energy_balance`).
+(:meth:`~hvaclab.plant.result.PlantResult.energy_balance`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from hvaclab.errors import CommandError, ConfigError
-from hvaclab.plant import kernel
-from hvaclab.plant.heat_pump import (
-    HeatPumpParams,
-    airflow_fraction,
-    command_to_speed,
-    fan_power,
-    solve_cycle,
-    speed_to_command,
-)
+from hvaclab.plant import kernel, packing, reference
+from hvaclab.plant.heat_pump import HeatPumpParams, command_to_speed, fan_power, speed_to_command
 from hvaclab.plant.house import HouseNetwork, HouseParams, house_network, solar_gains
-from hvaclab.plant.performance_map import QUANTITIES, PerformanceMap, performance_map
-from hvaclab.psychro import P_STANDARD, rel_hum
-from hvaclab.units import COLUMN_UNITS, JOULES_PER_KWH, SECONDS_PER_HOUR
+from hvaclab.plant.performance_map import PerformanceMap, performance_map
+from hvaclab.plant.result import PlantResult, count_grid_exits
+from hvaclab.plant.state import PlantState
+from hvaclab.psychro import rel_hum
 from hvaclab.weather import tirana_2023_07
 
 #: Longest plant step accepted. [s]
@@ -54,24 +46,6 @@ DT_MAX = 600.0
 #: Weights of the air and the surface (star) node in the operative temperature (ISO 13790,
 #: annex C, eq. C.12: theta_op = 0.3 theta_air + 0.7 theta_s). [-]
 OPERATIVE_AIR, OPERATIVE_SURFACE = 0.3, 0.7
-#: Columns of :attr:`PlantResult.timeseries`, with their units (the glossary's names).
-COLUMNS = COLUMN_UNITS
-
-
-#: What the time loop records at every step, in the loop's unpacking order.
-_LOG_NAMES = (
-    "command",
-    "speed_rps",
-    "temp_in",
-    "temp_mass",
-    "hum_ratio_in",
-    "power_sens",
-    "power_lat",
-    "cond_rate",
-    "power_cond",
-    "power_comp",
-    "fan_out_fraction",
-)
 
 
 def fan_heat_to_room(speed_rps, params: HeatPumpParams) -> np.ndarray:
@@ -91,73 +65,6 @@ def fan_heat_to_room(speed_rps, params: HeatPumpParams) -> np.ndarray:
         speed - params.speed_min, 0.0, 1.0 / slope
     )
     return np.where(speed > 0.0, params.power_fan_in * flow * flow * flow, 0.0)
-
-
-@dataclass(frozen=True)
-class PlantState:
-    """
-    Initial state of the plant: by default the house's slow variables only, the unit off and
-    its coils at rest.
-
-    The other fields carry the refrigerant side's state, so that a plant reset to
-    :meth:`Plant.state` of another continues it exactly: consecutive windows of a long period
-    chained this way give the run of one plant over the whole period.
-    """
-
-    temp_in: float = 26.0
-    """Indoor air temperature. [°C]"""
-    temp_mass: float = 26.0
-    """Temperature of the building mass. [°C]"""
-    hum_ratio_in: float | None = None
-    """Indoor humidity ratio; ``None`` takes the outdoor value at the start. [kg/kg]"""
-    speed_rps: float = 0.0
-    """Compressor speed; 0: stopped. [rps]"""
-    coil: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    """States of the coils' first-order lags: delivered sensible and latent cooling [W],
-    condensate rate [kg/s], condenser rejection [W]."""
-    off_time: float = math.inf
-    """Time since the compressor last stopped (``inf``: never, the anti-short-cycle delay has
-    passed). [s]"""
-    starts: int = 0
-    """Compressor starts so far."""
-    power_elec: float | None = None
-    """Electrical power over the step before, shown by the first observation; ``None``: the
-    controls' standby power (unit off). [W]"""
-    command: float = 0.0
-    """Command applied over the step before, shown by the first observation. [-]"""
-
-    def __post_init__(self):
-        for name in ("temp_in", "temp_mass"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not -30.0 <= value <= 60.0:
-                raise ConfigError(f"initial.{name} = {value!r} is outside -30..60 °C")
-        w = self.hum_ratio_in
-        if w is not None and (not isinstance(w, int | float) or not 0.0 < w < 0.05):
-            raise ConfigError(f"initial.hum_ratio_in = {w!r} is outside 0..0.05 kg/kg")
-
-        def number(value) -> bool:
-            return isinstance(value, int | float) and not isinstance(value, bool)
-
-        if not (number(self.speed_rps) and 0.0 <= self.speed_rps < math.inf):
-            raise ConfigError(f"initial.speed_rps = {self.speed_rps!r} must be finite and >= 0")
-        coil = self.coil
-        if not (
-            isinstance(coil, tuple)
-            and len(coil) == 4
-            and all(number(v) and math.isfinite(v) for v in coil)
-        ):
-            raise ConfigError(f"initial.coil = {coil!r} must be a tuple of four finite numbers")
-        if not (number(self.off_time) and self.off_time >= 0.0):  # also rejects NaN
-            raise ConfigError(f"initial.off_time = {self.off_time!r} s must be >= 0")
-        if not (isinstance(self.starts, int) and not isinstance(self.starts, bool)) or (
-            self.starts < 0
-        ):
-            raise ConfigError(f"initial.starts = {self.starts!r} must be an integer >= 0")
-        p = self.power_elec
-        if p is not None and not (number(p) and 0.0 <= p < math.inf):
-            raise ConfigError(f"initial.power_elec = {p!r} W must be finite and >= 0")
-        if not (number(self.command) and 0.0 <= self.command <= 1.0):
-            raise ConfigError(f"initial.command = {self.command!r} is outside [0, 1]")
 
 
 def check_command(u) -> float:
@@ -313,42 +220,13 @@ class Plant:
         self._step_lists: tuple[list[float], ...] | None = None
 
     def _prepare_kernel(self):
-        """The compiled loop's inputs: parameter vector, boundary arrays and the map's table."""
-        hp, dt, net = self.heat_pump, self.dt, self.network
-        flow_slope = (1.0 - hp.airflow_min_fraction) / (hp.speed_max - hp.speed_min)
-        moisture_mass = net.air_mass * self.house.moisture_capacity
-        par = np.empty(kernel.N_PAR)
-        par[kernel.PAR_DT] = dt
-        par[kernel.PAR_SPEED_MIN] = hp.speed_min
-        par[kernel.PAR_FAN_IN] = hp.power_fan_in
-        par[kernel.PAR_FLOW_MIN] = hp.airflow_min_fraction
-        par[kernel.PAR_FLOW_SLOPE] = flow_slope
-        par[kernel.PAR_RAMP] = hp.speed_ramp * dt
-        par[kernel.PAR_MIN_OFF] = hp.min_off_time
-        par[kernel.PAR_TAU_E] = hp.tau_evap
-        par[kernel.PAR_TAU_C] = hp.tau_cond
-        par[kernel.PAR_A_E] = math.exp(-dt / hp.tau_evap)
-        par[kernel.PAR_A_C] = math.exp(-dt / hp.tau_cond)
-        par[kernel.PAR_R_E] = hp.tau_evap / dt
-        par[kernel.PAR_R_C] = hp.tau_cond / dt
-        par[kernel.PAR_AD00 : kernel.PAR_AD11 + 1] = self._ad.ravel()  # row-major 2 x 2
-        par[kernel.PAR_BD_AIR_A] = float(self._bd[0, 2])
-        par[kernel.PAR_BD_AIR_M] = float(self._bd[1, 2])
-        par[kernel.PAR_A_W] = math.exp(-dt * net.flow_ve / moisture_mass)
-        par[kernel.PAR_GAIN_W] = self.house.moisture_gains / SECONDS_PER_HOUR
-        par[kernel.PAR_FLOW_VE] = net.flow_ve
-        pmap = self.map
-        self._kernel_inputs = (
-            par,
-            *self._steps,
-            np.asarray(pmap.lower, dtype=float),
-            np.asarray(pmap.step, dtype=float),
-            np.asarray(pmap.shape, dtype=np.int64),
-            kernel.loop_table(pmap.values, len(pmap._flat[0])),
+        """The compiled loop's inputs (:mod:`hvaclab.plant.packing`)."""
+        par = packing.loop_parameters(
+            self.heat_pump, self.house, self.network, self.dt, self._ad, self._bd
         )
+        grid, table, self._kernel_temperatures = packing.map_tables(self.map)
+        self._kernel_inputs = (par, *self._steps, *grid, table)
         self._held = (np.empty(1), np.empty(1))  # an advance's command and its speed
-        columns = [QUANTITIES.index("temp_evap"), QUANTITIES.index("temp_cond")]
-        self._kernel_temperatures = kernel.loop_table(pmap.values[..., columns], 2)
 
     def reset(self, initial: PlantState | None = None) -> dict:
         """
@@ -379,8 +257,8 @@ class Plant:
         self._last_stop = -float(init.off_time)
         self._starts = int(init.starts)
         n = self.n_steps
-        self._log_array = np.zeros((len(_LOG_NAMES), n))
-        self._log = dict(zip(_LOG_NAMES, self._log_array, strict=True))
+        self._log_array = np.zeros((len(packing.LOG_NAMES), n))
+        self._log = dict(zip(packing.LOG_NAMES, self._log_array, strict=True))
         power = init.power_elec
         self._last_power_elec = self.heat_pump.power_controls if power is None else float(power)
         self._last_command = float(init.command)
@@ -388,9 +266,9 @@ class Plant:
 
     def state(self) -> PlantState:
         """
-        The state now, as a :class:`PlantState`: a plant over the weather from now on, reset to
-        it, continues this one exactly (the same trajectory and observations as this plant's
-        own continuation, to rounding).
+        The state now, as a :class:`~hvaclab.plant.state.PlantState`: a plant over the weather
+        from now on, reset to it, continues this one exactly (the same trajectory and
+        observations as this plant's own continuation, to rounding).
 
         Returns
         -------
@@ -548,110 +426,36 @@ class Plant:
             self._last_power_elec = float(log["power_comp"][k - 1]) + fans + hp.power_controls
 
     def _simulate_reference(self, commands: list[float]) -> None:
-        """The reference time loop: pure-Python floats throughout (no numpy in the loop)."""
+        """The pure-Python reference loop (:func:`hvaclab.plant.reference.run_steps`) on the
+        same state."""
         hp = self.heat_pump
-        dt = self.dt
-        speed_min = hp.speed_min
-        # Indoor fan heat to the room air while running: its power, cubic in the air flow,
-        # which is linear in speed from its minimum fraction (heat_pump.fan_power).
-        fan_in_nominal, flow_min = hp.power_fan_in, hp.airflow_min_fraction
-        flow_slope = (1.0 - flow_min) / (hp.speed_max - speed_min)
-        ramp = hp.speed_ramp * dt
-        min_off = hp.min_off_time
-        tau_e, tau_c = hp.tau_evap, hp.tau_cond
-        a_e, a_c = math.exp(-dt / tau_e), math.exp(-dt / tau_c)
-        r_e, r_c = tau_e / dt, tau_c / dt
-        (ad00, ad01), (ad10, ad11) = self._ad.tolist()
-        bd_air_a, bd_air_m = float(self._bd[0, 2]), float(self._bd[1, 2])
-        net = self.network
-        # Moisture: M dw/dt = m_ve (w_out - w) + G - m_cond, exact for w over a step.
-        moisture_mass = net.air_mass * self.house.moisture_capacity
-        a_w = math.exp(-dt * net.flow_ve / moisture_mass)
-        gain_w = self.house.moisture_gains / SECONDS_PER_HOUR
-        flow_ve = net.flow_ve
         if self._step_lists is None:  # pure-Python floats for the reference loop
             self._step_lists = tuple(values.tolist() for values in self._steps)
-        forced_a, forced_m, temp_out, hum_out = self._step_lists
-        interp = self._interp
-        log = self._log
-        log_u, log_n, log_ta, log_tm, log_w, log_qs, log_ql, log_mc, log_qc, log_pc, log_fan = (
-            log[name] for name in _LOG_NAMES
-        )
         if len(commands) <= 64:  # an advance: a few held commands, scalar conversions
             targets = [command_to_speed(float(u), hp) for u in commands]
         else:
             targets = np.atleast_1d(command_to_speed(np.asarray(commands), hp)).tolist()
-        ta, tm, w = self._x
-        speed = self._speed
-        qs, ql, mc, qc = self._lags
-        last_stop, starts = self._last_stop, self._starts
-        k = self.k
-        for u, target in zip(commands, targets, strict=True):
-            t = k * dt
-            if speed > 0.0:
-                if target == 0.0:
-                    # Stop: pressure equalisation spends the evaporator's stored cold against
-                    # the condenser's stored heat.
-                    speed = 0.0
-                    last_stop = t
-                    stored_cold = tau_e * (qs + ql)
-                    stored_heat = tau_c * qc
-                    if stored_cold > 0.0:
-                        spent = min(stored_cold, stored_heat)
-                        keep = 1.0 - spent / stored_cold
-                        qs, ql, mc = qs * keep, ql * keep, mc * keep
-                        qc -= spent / tau_c
-                else:
-                    step = target - speed
-                    speed += ramp if step > ramp else (-ramp if step < -ramp else step)
-            elif target > 0.0 and t - last_stop >= min_off:
-                speed = speed_min
-                starts += 1
-            o = temp_out[k]
-            if speed > 0.0:
-                ss_s, ss_l, ss_m, pc, fan = interp(speed, ta, o, w)
-                ss_c = ss_s + ss_l + pc
-            else:
-                ss_s = ss_l = ss_m = ss_c = pc = fan = 0.0
-            # First-order lags, exact for a held input; the step averages close the energy.
-            ns = ss_s + (qs - ss_s) * a_e
-            nl = ss_l + (ql - ss_l) * a_e
-            nm = ss_m + (mc - ss_m) * a_e
-            nc = ss_c + (qc - ss_c) * a_c
-            mean_s = ss_s - r_e * (ns - qs)
-            mean_l = ss_l - r_e * (nl - ql)
-            mean_m = ss_m - r_e * (nm - mc)
-            mean_c = ss_c - r_c * (nc - qc)
-            qs, ql, mc, qc = ns, nl, nm, nc
-            log_u[k] = u
-            log_n[k] = speed
-            log_ta[k] = ta
-            log_tm[k] = tm
-            log_w[k] = w
-            log_qs[k] = mean_s
-            log_ql[k] = mean_l
-            log_mc[k] = mean_m
-            log_qc[k] = mean_c
-            log_pc[k] = pc
-            log_fan[k] = fan
-            # House (exact ZOH) and moisture.
-            if speed > 0.0:
-                flow = flow_min + flow_slope * min(max(speed - speed_min, 0.0), 1.0 / flow_slope)
-                fan_heat = fan_in_nominal * flow * flow * flow
-            else:
-                fan_heat = 0.0
-            net_cooling = mean_s - fan_heat  # the sensible cooling the room air receives
-            ta, tm = (
-                ad00 * ta + ad01 * tm + forced_a[k] - bd_air_a * net_cooling,
-                ad10 * ta + ad11 * tm + forced_m[k] - bd_air_m * net_cooling,
-            )
-            w_eq = hum_out[k] + (gain_w - mean_m) / flow_ve
-            w = w_eq + (w - w_eq) * a_w
-            k += 1
+        state = [*self._x, self._speed, *self._lags, self._last_stop, self._starts]
+        k = reference.run_steps(
+            self.k,
+            commands,
+            targets,
+            state,
+            heat_pump=hp,
+            house=self.house,
+            network=self.network,
+            dt=self.dt,
+            ad=self._ad,
+            bd=self._bd,
+            steps=self._step_lists,
+            interp=self._interp,
+            log=self._log_array,
+        )
+        ta, tm, w, speed, qs, ql, mc, qc, last_stop, starts = state
         self._x = [ta, tm, w]
         self._speed = speed
         self._lags = [qs, ql, mc, qc]
-        self._last_stop, self._starts = last_stop, starts
+        self._last_stop, self._starts = last_stop, int(starts)
         self.k = k
         self._after_steps()
 
@@ -671,7 +475,7 @@ class Plant:
             ``temp_in``: the indoor air temperature at the start of each step from ``start``
             and now (``k - start + 1`` values) [°C]; ``power_elec``: the electrical power
             averaged over each of those steps (``k - start`` values), as in
-            :attr:`PlantResult.timeseries` [W].
+            :attr:`~hvaclab.plant.result.PlantResult.timeseries` [W].
         """
         if not (isinstance(start, int) and 0 <= start <= self.k):
             raise ConfigError(f"trace start {start!r} is outside 0..{self.k}")
@@ -687,7 +491,8 @@ class Plant:
 
     def result(self) -> PlantResult:
         """
-        The run so far as a :class:`PlantResult` (time series of the simulated steps).
+        The run so far as a :class:`~hvaclab.plant.result.PlantResult` (time series of the
+        simulated steps).
 
         Raises
         ------
@@ -787,7 +592,7 @@ class Plant:
             "stored_heat_cond": hp_.tau_cond * qc,
             "compressor_starts": self._starts,
         }
-        grid_exits = _count_grid_exits(self.map, frame[running])
+        grid_exits = count_grid_exits(self.map, frame[running])
         return PlantResult(
             timeseries=frame,
             dt=self.dt,
@@ -799,175 +604,6 @@ class Plant:
             start=self.weather.start,
             grid_exits=grid_exits,
         )
-
-
-def _count_grid_exits(pmap: PerformanceMap, frame: pd.DataFrame) -> int:
-    """Running steps whose room or outdoor conditions lay outside the performance map."""
-    outside = np.zeros(len(frame), dtype=bool)
-    for i, column in ((1, "temp_in"), (2, "temp_out"), (3, "hum_ratio_in")):
-        axis = pmap.axis(i)
-        values = frame[column].to_numpy()
-        outside |= (values < axis[0] - 1e-9) | (values > axis[-1] + 1e-9)
-    return int(outside.sum())
-
-
-@dataclass(frozen=True)
-class PlantResult:
-    """One plant run: its time series, final state and the parameters that produced it."""
-
-    timeseries: pd.DataFrame
-    """One row per plant step; columns :data:`COLUMNS`; index = step start in seconds.
-    States are at the step start, flows are averages over the step."""
-    dt: float
-    """Plant step. [s]"""
-    final: dict
-    """State after the last step: temperatures [°C], humidity [kg/kg], stored coil energy [J],
-    compressor starts."""
-    house: HouseParams
-    """The house simulated."""
-    heat_pump: HeatPumpParams
-    """The unit simulated."""
-    network: HouseNetwork = field(repr=False)
-    """The house's RC network."""
-    weather_name: str = ""
-    """Name of the weather data."""
-    start: pd.Timestamp | None = None
-    """Local time of the first step."""
-    grid_exits: int = 0
-    """Running steps outside the performance map (clamped to its edge)."""
-    offset: float = 0.0
-    """Time simulated before the first row (a warm-up left out, :meth:`since`). [s]"""
-
-    def since(self, seconds: float) -> PlantResult:
-        """
-        The part of the run from ``seconds`` on (the test window after a warm-up), its index
-        counted from there; ``final`` is the run's.
-
-        Parameters
-        ----------
-        seconds : float
-            Start of the part, a plant step's start. [s]
-        """
-        if seconds == 0.0:
-            return self
-        ts = self.timeseries
-        first = int(np.searchsorted(ts.index.to_numpy(), seconds - 1e-9))
-        part = ts.iloc[first:].copy(deep=False)  # shares the data: a season's is large
-        part.index = pd.Index(part.index.to_numpy() - seconds, name=ts.index.name)
-        start = self.start + pd.Timedelta(seconds=seconds) if self.start is not None else None
-        return dataclasses.replace(
-            self, timeseries=part, start=start, offset=self.offset + seconds
-        )
-
-    @property
-    def hours(self) -> float:
-        """Simulated duration. [h]"""
-        return len(self.timeseries) * self.dt / SECONDS_PER_HOUR
-
-    def energy(self, column: str) -> float:
-        """Time integral of a power column. [kWh]"""
-        return float(self.timeseries[column].sum() * self.dt / JOULES_PER_KWH)
-
-    def energy_balance(self) -> dict[str, float]:
-        """
-        Residuals of the run's energy balances (near machine precision for an honest plant).
-
-        Defined for a whole run from its initial state (not for a part after a warm-up: the
-        coils' stored energy at its start is not recorded).
-
-        Returns
-        -------
-        dict
-            ``refrigerant`` [J]: condenser rejection minus cooling minus compressor power,
-            integrated, plus the energy left stored in the coils at the end;
-            ``house`` [J]: stored heat change minus the integrated net heat into the air and
-            mass; ``refrigerant_relative`` and ``house_relative`` [-]: the same over the
-            integrated condenser rejection and the integrated gross heat flows.
-        """
-        if self.offset > 0.0:
-            raise ConfigError(
-                "the energy balance is defined for a whole run, not for a part after a warm-up"
-            )
-        ts, dt = self.timeseries, self.dt
-        e_cond = ts["power_cond"].sum() * dt
-        e_cool = ts["power_cool"].sum() * dt
-        e_comp = ts["power_comp"].sum() * dt
-        stored = self.final["stored_heat_cond"] - self.final["stored_cold_evap"]
-        refrigerant = e_cond - e_cool - e_comp + stored
-        net = self.network
-        first = ts.iloc[0]
-        stored_house = net.cap_air * (self.final["temp_in"] - first["temp_in"]) + net.cap_mass * (
-            self.final["temp_mass"] - first["temp_mass"]
-        )
-        flows = (ts["power_house"] - ts["power_sens"]).sum() * dt
-        gross = (ts["power_house"].abs() + ts["power_sens"].abs()).sum() * dt
-        house = stored_house - flows
-        return {
-            "refrigerant": float(refrigerant),
-            "refrigerant_relative": float(refrigerant / max(e_cond, 1.0)),
-            "house": float(house),
-            "house_relative": float(house / max(gross, 1.0)),
-        }
-
-    def summary(self) -> dict:
-        """
-        Means and energies of the run.
-
-        Returns
-        -------
-        dict
-            Energies [kWh], mean powers [kW], temperatures [°C], seasonal COP [-], compressor
-            starts and running share [%], plus the period.
-        """
-        ts = self.timeseries
-        e_elec = self.energy("power_elec")
-        e_cool = self.energy("power_cool")
-        return {
-            "weather": self.weather_name,
-            "start": None if self.start is None else self.start.isoformat(),
-            "hours": self.hours,
-            "dt": self.dt,
-            "energy_elec": e_elec,
-            "energy_cool": e_cool,
-            "energy_sens": self.energy("power_sens"),
-            "energy_lat": self.energy("power_lat"),
-            "energy_cond": self.energy("power_cond"),
-            "energy_house": self.energy("power_house"),
-            "power_elec_mean": float(ts["power_elec"].mean() / 1e3),
-            "power_cool_mean": float(ts["power_cool"].mean() / 1e3),
-            "power_cond_mean": float(ts["power_cond"].mean() / 1e3),
-            "power_house_mean": float(ts["power_house"].mean() / 1e3),
-            "temp_in_mean": float(ts["temp_in"].mean()),
-            "temp_in_min": float(ts["temp_in"].min()),
-            "temp_in_max": float(ts["temp_in"].max()),
-            "rel_hum_in_mean": float(ts["rel_hum_in"].mean()),
-            "temp_out_mean": float(ts["temp_out"].mean()),
-            "cop_seasonal": e_cool / e_elec if e_elec > 0 else None,
-            "compressor_starts": int(self.final["compressor_starts"]),
-            "running_pct": float(100.0 * ts["running"].mean()),
-            "grid_exits": self.grid_exits,
-        }
-
-    def to_frame(self) -> pd.DataFrame:
-        """The time series (a copy)."""
-        return self.timeseries.copy()
-
-    def plot(self, ax=None):
-        """
-        Plot temperatures, command and powers against time.
-
-        Parameters
-        ----------
-        ax : sequence of three matplotlib Axes, optional
-            Axes to draw on; new ones are created if omitted.
-
-        Returns
-        -------
-        ndarray of Axes
-        """
-        from hvaclab.report.figures import plot_plant_run
-
-        return plot_plant_run(self, ax=ax)
 
 
 def simulate(
@@ -995,50 +631,3 @@ def simulate(
     """
     plant = Plant(house, heat_pump, weather, dt=dt, initial=initial)
     return plant.run(commands)
-
-
-def steady_state(
-    speed: float,
-    temp_in: float,
-    temp_out: float,
-    hum_in: float,
-    heat_pump: HeatPumpParams | None = None,
-    pressure: float | None = None,
-) -> dict[str, float]:
-    """
-    The unit's steady operation at fixed conditions, as the dynamic plant reaches it.
-
-    Parameters
-    ----------
-    speed : float
-        Compressor command in [command_min, 1]. [-]
-    temp_in : float
-        Room air temperature. [°C]
-    temp_out : float
-        Outdoor temperature. [°C]
-    hum_in : float
-        Room humidity ratio. [kg/kg]
-    heat_pump : HeatPumpParams, optional
-        The unit.
-    pressure : float, optional
-        Barometric pressure. [Pa]
-
-    Returns
-    -------
-    dict
-        The cycle's quantities (:func:`~hvaclab.plant.heat_pump.solve_cycle`) plus
-        ``power_fans``, ``power_controls`` and ``power_elec`` [W] and ``cop`` [-].
-    """
-
-    hp = heat_pump or HeatPumpParams()
-    rps = command_to_speed(check_command(speed), hp)
-    if rps <= 0.0:
-        raise CommandError(f"command {speed} switches the unit off; no steady operation")
-    cycle = solve_cycle(hp, rps, temp_in, hum_in, temp_out, pressure or P_STANDARD)
-    out = {name: float(value) for name, value in cycle.items()}
-    out["power_fans"] = float(fan_power(rps, hp))
-    out["power_controls"] = hp.power_controls
-    out["power_elec"] = out["power_comp"] + out["power_fans"] + hp.power_controls
-    out["cop"] = out["power_cool"] / out["power_elec"]
-    out["airflow_fraction"] = float(airflow_fraction(rps, hp))
-    return out

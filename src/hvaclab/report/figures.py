@@ -93,7 +93,7 @@ def plot_plant_run(result, ax=None, band=None, title=None):
 
     Parameters
     ----------
-    result : hvaclab.plant.plant.PlantResult
+    result : hvaclab.plant.result.PlantResult
         The run.
     ax : sequence of three Axes, optional
         Where to draw; created if omitted.

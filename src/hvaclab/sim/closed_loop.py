@@ -27,7 +27,9 @@ import pandas as pd
 
 from hvaclab.control.base import Controller
 from hvaclab.errors import ConfigError
-from hvaclab.plant.plant import Plant, PlantResult, PlantState
+from hvaclab.plant.plant import Plant
+from hvaclab.plant.result import PlantResult
+from hvaclab.plant.state import PlantState
 from hvaclab.sim.forecast import ForecastProvider, PerfectForecast
 
 #: What the loop uses of a controller (:class:`~hvaclab.control.Controller`'s protocol).

@@ -1,7 +1,7 @@
 r"""
 The plant's ratings: EN 14825 EER and SEER, and its steady states beside the reference.
 
-Both use the plant's steady states (:func:`hvaclab.plant.plant.steady_state`).
+Both use the plant's steady states (:func:`hvaclab.plant.steady.steady_state`).
 
 SEER (EN 14825, variable-capacity air-to-air unit, reference cooling season)
 ----------------------------------------------------------------------------
@@ -52,7 +52,7 @@ import numpy as np
 
 from hvaclab.errors import ConfigError
 from hvaclab.plant.heat_pump import HeatPumpParams, command_to_speed, fan_power
-from hvaclab.plant.plant import steady_state
+from hvaclab.plant.steady import steady_state
 from hvaclab.psychro import P_STANDARD
 from hvaclab.sizing.reference import (
     HEAT_PUMP_VSAS,

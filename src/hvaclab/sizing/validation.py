@@ -3,7 +3,7 @@ The validation table: ASHPC's balance of powers beside the dynamic plant's stead
 
 Like the study's Table 1 (seed section 3), each operating point gives condenser, evaporator
 (cooling) and compressor power from both models and their relative difference. The plant side
-is the physical cycle solution (:func:`hvaclab.plant.plant.steady_state`), which the dynamic
+is the physical cycle solution (:func:`hvaclab.plant.steady.steady_state`), which the dynamic
 plant reaches under constant conditions (tested), to within its performance map's
 interpolation error (below 0.5 % at these points).
 """
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from hvaclab.plant.heat_pump import HeatPumpParams
-from hvaclab.plant.plant import steady_state
+from hvaclab.plant.steady import steady_state
 from hvaclab.psychro import P_STANDARD, hum_ratio_from_rel_hum
 from hvaclab.sizing.ashpc import ashpc_point
 from hvaclab.sizing.compressor_map import CompressorMap

@@ -1,0 +1,119 @@
+"""
+The compiled time loop's inputs (:func:`hvaclab.plant.kernel.run_steps`): the unit's, the
+house's and the discretised network's constants packed into the kernel's parameter vector, and
+the performance map's grid and node table in the layout the kernel reads.
+
+Both time loops write the same log, one row per :data:`LOG_NAMES` entry.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hvaclab.plant import kernel
+from hvaclab.plant.heat_pump import HeatPumpParams
+from hvaclab.plant.house import HouseNetwork, HouseParams
+from hvaclab.plant.performance_map import N_LOOP_QUANTITIES, QUANTITIES, PerformanceMap
+from hvaclab.units import SECONDS_PER_HOUR
+
+#: What the time loops record at every step: the rows of the plant's log, in this order.
+LOG_NAMES = (
+    "command",
+    "speed_rps",
+    "temp_in",
+    "temp_mass",
+    "hum_ratio_in",
+    "power_sens",
+    "power_lat",
+    "cond_rate",
+    "power_cond",
+    "power_comp",
+    "fan_out_fraction",
+)
+
+
+def loop_parameters(
+    heat_pump: HeatPumpParams,
+    house: HouseParams,
+    network: HouseNetwork,
+    dt: float,
+    ad: np.ndarray,
+    bd: np.ndarray,
+) -> np.ndarray:
+    """
+    The kernel's parameter vector (layout: :mod:`hvaclab.plant.kernel`'s ``PAR_*`` indices).
+
+    Parameters
+    ----------
+    heat_pump : HeatPumpParams
+        The unit.
+    house : HouseParams
+        The house (moisture capacity and gains).
+    network : HouseNetwork
+        Its RC network.
+    dt : float
+        Plant step. [s]
+    ad, bd : ndarray
+        The network's zero-order-hold state and input matrices at ``dt``
+        (:meth:`~hvaclab.plant.house.HouseNetwork.discretise`).
+
+    Returns
+    -------
+    ndarray
+        ``kernel.N_PAR`` values.
+    """
+    hp, net = heat_pump, network
+    flow_slope = (1.0 - hp.airflow_min_fraction) / (hp.speed_max - hp.speed_min)
+    moisture_mass = net.air_mass * house.moisture_capacity
+    par = np.empty(kernel.N_PAR)
+    par[kernel.PAR_DT] = dt
+    par[kernel.PAR_SPEED_MIN] = hp.speed_min
+    par[kernel.PAR_FAN_IN] = hp.power_fan_in
+    par[kernel.PAR_FLOW_MIN] = hp.airflow_min_fraction
+    par[kernel.PAR_FLOW_SLOPE] = flow_slope
+    par[kernel.PAR_RAMP] = hp.speed_ramp * dt
+    par[kernel.PAR_MIN_OFF] = hp.min_off_time
+    par[kernel.PAR_TAU_E] = hp.tau_evap
+    par[kernel.PAR_TAU_C] = hp.tau_cond
+    par[kernel.PAR_A_E] = math.exp(-dt / hp.tau_evap)
+    par[kernel.PAR_A_C] = math.exp(-dt / hp.tau_cond)
+    par[kernel.PAR_R_E] = hp.tau_evap / dt
+    par[kernel.PAR_R_C] = hp.tau_cond / dt
+    par[kernel.PAR_AD00 : kernel.PAR_AD11 + 1] = ad.ravel()  # row-major 2 x 2
+    par[kernel.PAR_BD_AIR_A] = float(bd[0, 2])
+    par[kernel.PAR_BD_AIR_M] = float(bd[1, 2])
+    par[kernel.PAR_A_W] = math.exp(-dt * net.flow_ve / moisture_mass)
+    par[kernel.PAR_GAIN_W] = house.moisture_gains / SECONDS_PER_HOUR
+    par[kernel.PAR_FLOW_VE] = net.flow_ve
+    return par
+
+
+def map_tables(pmap: PerformanceMap) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
+    """
+    The performance map as the kernel reads it.
+
+    Parameters
+    ----------
+    pmap : PerformanceMap
+        The unit's map.
+
+    Returns
+    -------
+    grid : tuple of ndarray
+        The map's first node, node spacing (float) and number of nodes (int64) of each axis.
+    table : ndarray
+        The quantities the loop interpolates at every node (:func:`kernel.loop_table`).
+    temperatures : ndarray
+        The evaporating and condensing temperatures at every node, for the result's columns.
+    """
+    grid = (
+        np.asarray(pmap.lower, dtype=float),
+        np.asarray(pmap.step, dtype=float),
+        np.asarray(pmap.shape, dtype=np.int64),
+    )
+    table = kernel.loop_table(pmap.values, N_LOOP_QUANTITIES)
+    columns = [QUANTITIES.index("temp_evap"), QUANTITIES.index("temp_cond")]
+    temperatures = kernel.loop_table(pmap.values[..., columns], 2)
+    return grid, table, temperatures
