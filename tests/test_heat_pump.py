@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,8 +11,11 @@ import pytest
 from hvaclab import psychro
 from hvaclab.errors import ConfigError, HvaclabError, SolverError
 from hvaclab.plant import compressor, heat_exchanger
+from hvaclab.plant import performance_map as pm
 from hvaclab.plant.heat_pump import (
     _HUM_RATIO_CONDENSER,
+    CYCLE_FIELDS,
+    CycleParams,
     HeatPumpParams,
     airflow_fraction,
     command_to_speed,
@@ -500,3 +504,120 @@ def test_map_clamps_outside_the_grid(pmap):
     for name in at_top:
         assert float(above[name]) == float(at_top[name])
         assert float(below[name]) == float(at_bottom[name])
+
+
+# --- what the cycle solver reads, and what keys the map -------------------------------------
+
+
+def test_the_cycle_solver_reads_exactly_the_cycle_parameters():
+    """Every attribute the solver (compressor, coils, refrigerant, head-pressure control) and
+    the map's grid read is a CycleParams field, and every CycleParams field is read: the map's
+    cache key (CycleParams) covers exactly what fixes its numbers."""
+    read = set()
+
+    class Recorder:
+        def __getattr__(self, name):
+            read.add(name)
+            return getattr(HP, name)
+
+    # Both solver passes: summer points (pass 1) and cool outdoor air (pass 2, head-pressure
+    # control slows the outdoor fan).
+    speed, temp_in, temp_out, hum_in = np.meshgrid(
+        [30.0, 75.0, 120.0], [16.0, 27.0], [-5.0, 10.0, 35.0], [0.006, 0.011], indexing="ij"
+    )
+    got = solve_cycle(Recorder(), speed, temp_in, hum_in, temp_out)
+    pm._grid(Recorder())
+    assert got["fan_out_fraction"].min() < 1.0 and got["fan_out_fraction"].max() == 1.0
+    assert read == set(CYCLE_FIELDS)
+    # And the full unit gives the very same numbers (the recorder only hands HP's values on).
+    ref = solve_cycle(HP, speed, temp_in, hum_in, temp_out)
+    for name, value in ref.items():
+        assert np.array_equal(got[name], value), name
+
+
+def test_cycle_params_are_the_units_cycle_fields():
+    cycle = HP.cycle
+    assert isinstance(cycle, CycleParams)
+    assert set(CYCLE_FIELDS) < {f.name for f in dataclasses.fields(HeatPumpParams)}
+    assert all(getattr(cycle, name) == getattr(HP, name) for name in CYCLE_FIELDS)
+    assert not hasattr(cycle, "power_fan_in")  # a solver reading it would fail on a map build
+    with pytest.raises(ConfigError, match="ua_cond"):
+        dataclasses.replace(cycle, ua_cond=-1.0)  # validated like the unit's own field
+
+
+@pytest.fixture
+def small_grid(monkeypatch, tmp_path):
+    """A 2 x 2 x 2 x 2 map grid (16 points to solve instead of the full grid's), an empty
+    memory and disk cache: the cache's logic, not the map's numbers."""
+    cycle_properties(HP.refrigerant, HP.superheat, HP.subcooling)  # tables loaded from the
+    # real cache before the cache folder moves (tabulating them would take CoolProp seconds)
+    monkeypatch.setattr(pm, "_SPEED_POINTS", 2)
+    monkeypatch.setitem(pm.AXES, "temp_in", (22.0, 6.0, 2))
+    monkeypatch.setitem(pm.AXES, "temp_out", (25.0, 10.0, 2))
+    monkeypatch.setitem(pm.AXES, "hum_in", (0.008, 0.004, 2))
+    monkeypatch.setattr(pm, "_MEMORY", {})
+    monkeypatch.setenv("HVACLAB_CACHE_DIR", str(tmp_path))
+    solves = []
+    solve_grid = pm._solve_grid
+
+    def counted(params, pressure):
+        solves.append(params)
+        return solve_grid(params, pressure)
+
+    monkeypatch.setattr(pm, "_solve_grid", counted)
+    return tmp_path, solves
+
+
+def test_a_map_builds_from_the_cycle_parameters_alone(small_grid):
+    # CycleParams has no other attribute: a solver reading one would raise AttributeError.
+    # The values are the solver's on the full unit, bit for bit (the map did not change).
+    built = pm.performance_map(HP.cycle, use_cache=False)
+    assert built.params == HP.cycle
+    assert np.array_equal(built.values, pm._solve_grid(HP, psychro.P_STANDARD))
+    assert np.array_equal(pm.performance_map(HP, use_cache=False).values, built.values)
+    with pytest.raises(ConfigError, match="HeatPumpParams or CycleParams"):
+        pm.performance_map({"ua_cond": 1600.0})
+
+
+def test_the_map_is_cached_by_the_cycle_parameters_only(small_grid):
+    folder, solves = small_grid
+    first = pm.performance_map(HP)
+    assert len(solves) == 1
+    # Fans, controls, smallest command, ramp, time constants, anti-short-cycle delay: the same
+    # map, from memory and, with memory cleared, from disk.
+    other = HP.replace(
+        power_fan_in=0.0,
+        power_fan_out=120.0,
+        power_controls=3.0,
+        command_min=0.3,
+        speed_ramp=0.5,
+        tau_evap=30.0,
+        tau_cond=45.0,
+        min_off_time=60.0,
+    )
+    assert pm.performance_map(other) is first
+    pm._MEMORY.clear()
+    again = pm.performance_map(other)
+    assert len(solves) == 1 and np.array_equal(again.values, first.values)
+    # A cycle field solves a new map, kept beside the first.
+    changed = pm.performance_map(HP.replace(ua_cond=1500.0))
+    assert len(solves) == 2 and changed.params.ua_cond == 1500.0
+    assert not np.array_equal(changed.values, first.values)
+    assert len(list(folder.glob("map-*.npy"))) == 2
+
+
+def test_the_cache_key_changes_with_every_cycle_field_and_no_other():
+    base = pm._cache_key(HP.cycle, psychro.P_STANDARD)
+    for field in dataclasses.fields(HeatPumpParams):
+        value = getattr(HP, field.name)
+        changed = HP.replace(**{field.name: "R32" if isinstance(value, str) else value * 1.01})
+        key = pm._cache_key(changed.cycle, psychro.P_STANDARD)
+        assert (key != base) == (field.name in CYCLE_FIELDS), field.name
+
+
+def test_the_cache_key_carries_its_format_version(monkeypatch):
+    # Files written under another key format (version 1 hashed every HeatPumpParams field)
+    # have other names: they are never read as this version's.
+    key = pm._cache_key(HP.cycle, psychro.P_STANDARD)
+    monkeypatch.setattr(pm, "_SCHEMA", pm._SCHEMA - 1)
+    assert pm._cache_key(HP.cycle, psychro.P_STANDARD) != key

@@ -395,4 +395,5 @@ def test_the_indoor_fans_heat_reaches_the_room_air():
     import dataclasses
 
     quiet = Plant(dataclasses.replace(plant.house), dataclasses.replace(hp, power_fan_in=0.0))
+    assert quiet.map is plant.map  # fan power is no cycle parameter: the map is not rebuilt
     assert quiet.run(commands).timeseries["temp_in"].mean() < ts["temp_in"].mean()

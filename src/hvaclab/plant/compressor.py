@@ -52,7 +52,7 @@ def volumetric_efficiency(speed, pressure_ratio, params):
         Compressor speed. [rps]
     pressure_ratio : float or array
         Discharge over suction pressure. [-]
-    params : HeatPumpParams
+    params : CycleParams or HeatPumpParams
         Uses ``eta_vol_at_min``, ``eta_vol_at_max`` (at the design pressure ratio),
         ``clearance``, ``pressure_ratio_design``, ``speed_min`` and ``speed_max``.
 
@@ -87,7 +87,7 @@ def isentropic_efficiency(speed, pressure_ratio, params):
         Compressor speed. [rps]
     pressure_ratio : float or array
         Discharge over suction pressure. [-]
-    params : HeatPumpParams
+    params : CycleParams or HeatPumpParams
         Uses ``eta_is_at_min``, ``eta_is_at_max``, ``ratio_penalty``,
         ``pressure_ratio_design``, ``speed_min`` and ``speed_max``.
 
@@ -119,7 +119,7 @@ def mass_flow(speed, density_suction, pressure_ratio, params):
         Density of the gas at the suction port. [kg/m3]
     pressure_ratio : float or array
         Discharge over suction pressure. [-]
-    params : HeatPumpParams
+    params : CycleParams or HeatPumpParams
         Uses ``displacement`` [m3 per revolution] and the volumetric-efficiency parameters.
 
     Returns
@@ -145,7 +145,7 @@ def electric_power(flow, work_isentropic, speed, pressure_ratio, params):
         Compressor speed. [rps]
     pressure_ratio : float or array
         Discharge over suction pressure. [-]
-    params : HeatPumpParams
+    params : CycleParams or HeatPumpParams
         Uses the motor-and-inverter and the isentropic-efficiency parameters.
 
     Returns
@@ -170,7 +170,7 @@ def motor_efficiency(speed, params):
     ----------
     speed : float or array
         Compressor speed. [rps]
-    params : HeatPumpParams
+    params : CycleParams or HeatPumpParams
         Uses ``eta_motor_at_min``, ``eta_motor_at_max``, ``speed_min``, ``speed_max``.
 
     Returns

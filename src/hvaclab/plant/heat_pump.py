@@ -11,12 +11,14 @@ number of operating points, so a whole performance map (44 000 points) solves in
 a second.
 
 The time-stepping plant never calls this solver: it interpolates a
-:class:`~hvaclab.plant.performance_map.PerformanceMap` built from it once.
+:class:`~hvaclab.plant.performance_map.PerformanceMap` built from it once. The solver reads only
+the unit's :class:`CycleParams` (``HeatPumpParams.cycle``), which therefore key that map.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,62 +106,123 @@ class HeatPumpParams:
     valve needs a pressure difference; rotary compressors a minimum lift). [-]"""
 
     def __post_init__(self):
-        if self.refrigerant not in REFRIGERANTS:
-            raise ConfigError(
-                f"heat_pump.refrigerant {self.refrigerant!r} is unknown; "
-                f"expected one of {sorted(REFRIGERANTS)}"
-            )
-        ranges = {
-            "displacement": (1e-6, 1e-4),
-            "speed_min": (1.0, 200.0),
-            "speed_max": (1.0, 300.0),
-            "superheat": (0.0, 20.0),
-            "subcooling": (0.0, 20.0),
-            "eta_vol_at_min": (0.3, 1.0),
-            "eta_vol_at_max": (0.3, 1.0),
-            "clearance": (0.0, 0.2),
-            "eta_is_at_min": (0.2, 1.0),
-            "eta_is_at_max": (0.2, 1.0),
-            "pressure_ratio_design": (1.2, 10.0),
-            "ratio_penalty": (0.0, 1.0),
-            "eta_motor_at_min": (0.3, 1.0),
-            "eta_motor_at_max": (0.3, 1.0),
-            "ua_evap": (10.0, 1e5),
-            "ua_cond": (10.0, 1e5),
-            "airflow_in": (0.01, 20.0),
-            "airflow_out": (0.01, 50.0),
-            "airflow_min_fraction": (0.1, 1.0),
-            "power_fan_in": (0.0, 5e3),
-            "power_fan_out": (0.0, 1e4),
-            "power_controls": (0.0, 500.0),
-            "command_min": (0.01, 1.0),
-            "speed_ramp": (0.01, 1e3),
-            "tau_evap": (1.0, 3600.0),
-            "tau_cond": (1.0, 3600.0),
-            "min_off_time": (0.0, 3600.0),
-            "temp_cond_min": (0.0, 50.0),
-            "pressure_ratio_min": (1.0, 4.0),
-        }
-        for name, (lo, hi) in ranges.items():
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not np.isfinite(value):
-                raise ConfigError(f"heat_pump.{name} must be a finite number, got {value!r}")
-            if not lo <= value <= hi:
-                raise ConfigError(f"heat_pump.{name} = {value} is outside {lo}..{hi}")
-        if self.speed_min >= self.speed_max:
-            raise ConfigError(
-                f"heat_pump.speed_min ({self.speed_min}) must be below "
-                f"speed_max ({self.speed_max})"
-            )
+        _check(self, [f.name for f in dataclasses.fields(self)])
         if self.command_min >= 1.0:
             raise ConfigError(
                 f"heat_pump.command_min = {self.command_min} leaves no modulation range: it "
                 "must be below 1 (the command at speed_min)"
             )
 
+    @property
+    def cycle(self) -> CycleParams:
+        """
+        The fields the refrigerant-cycle solver reads (:class:`CycleParams`): what the
+        performance map is built from and cached by.
+        """
+        return CycleParams(**{name: getattr(self, name) for name in CYCLE_FIELDS})
+
     def replace(self, **changes) -> HeatPumpParams:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class CycleParams:
+    """
+    The unit's parameters that the refrigerant-cycle solver reads (:func:`solve_cycle`, its
+    compressor and coils): they alone fix the steady cycle, so the performance map is built
+    from them and cached by them (:func:`~hvaclab.plant.performance_map.performance_map`).
+
+    Take it from a unit: ``HeatPumpParams(...).cycle``. Each field is the
+    :class:`HeatPumpParams` field of the same name, with its unit and range; the others (fan
+    powers, controls, smallest command, ramp, coil time constants, anti-short-cycle delay)
+    act only in the time loop and the electrical balance, and changing them reuses the map.
+    """
+
+    refrigerant: str
+    displacement: float
+    speed_min: float
+    speed_max: float
+    superheat: float
+    subcooling: float
+    eta_vol_at_min: float
+    eta_vol_at_max: float
+    clearance: float
+    eta_is_at_min: float
+    eta_is_at_max: float
+    pressure_ratio_design: float
+    ratio_penalty: float
+    eta_motor_at_min: float
+    eta_motor_at_max: float
+    ua_evap: float
+    ua_cond: float
+    airflow_in: float
+    airflow_out: float
+    airflow_min_fraction: float
+    temp_cond_min: float
+    pressure_ratio_min: float
+
+    def __post_init__(self):
+        _check(self, CYCLE_FIELDS)
+
+
+#: The :class:`HeatPumpParams` fields the cycle solver reads, in order.
+CYCLE_FIELDS = tuple(f.name for f in dataclasses.fields(CycleParams))
+
+#: Accepted range of each numeric unit parameter, in the order they are checked.
+_RANGES = {
+    "displacement": (1e-6, 1e-4),
+    "speed_min": (1.0, 200.0),
+    "speed_max": (1.0, 300.0),
+    "superheat": (0.0, 20.0),
+    "subcooling": (0.0, 20.0),
+    "eta_vol_at_min": (0.3, 1.0),
+    "eta_vol_at_max": (0.3, 1.0),
+    "clearance": (0.0, 0.2),
+    "eta_is_at_min": (0.2, 1.0),
+    "eta_is_at_max": (0.2, 1.0),
+    "pressure_ratio_design": (1.2, 10.0),
+    "ratio_penalty": (0.0, 1.0),
+    "eta_motor_at_min": (0.3, 1.0),
+    "eta_motor_at_max": (0.3, 1.0),
+    "ua_evap": (10.0, 1e5),
+    "ua_cond": (10.0, 1e5),
+    "airflow_in": (0.01, 20.0),
+    "airflow_out": (0.01, 50.0),
+    "airflow_min_fraction": (0.1, 1.0),
+    "power_fan_in": (0.0, 5e3),
+    "power_fan_out": (0.0, 1e4),
+    "power_controls": (0.0, 500.0),
+    "command_min": (0.01, 1.0),
+    "speed_ramp": (0.01, 1e3),
+    "tau_evap": (1.0, 3600.0),
+    "tau_cond": (1.0, 3600.0),
+    "min_off_time": (0.0, 3600.0),
+    "temp_cond_min": (0.0, 50.0),
+    "pressure_ratio_min": (1.0, 4.0),
+}
+
+
+def _check(params: HeatPumpParams | CycleParams, names: Collection[str]) -> None:
+    """Validate the fields ``names`` of a unit's parameters (:class:`ConfigError`)."""
+    if "refrigerant" in names and params.refrigerant not in REFRIGERANTS:
+        raise ConfigError(
+            f"heat_pump.refrigerant {params.refrigerant!r} is unknown; "
+            f"expected one of {sorted(REFRIGERANTS)}"
+        )
+    for name, (lo, hi) in _RANGES.items():
+        if name not in names:
+            continue
+        value = getattr(params, name)
+        if not isinstance(value, int | float) or not np.isfinite(value):
+            raise ConfigError(f"heat_pump.{name} must be a finite number, got {value!r}")
+        if not lo <= value <= hi:
+            raise ConfigError(f"heat_pump.{name} = {value} is outside {lo}..{hi}")
+    if params.speed_min >= params.speed_max:
+        raise ConfigError(
+            f"heat_pump.speed_min ({params.speed_min}) must be below "
+            f"speed_max ({params.speed_max})"
+        )
 
 
 def command_to_speed(command, params: HeatPumpParams):
@@ -232,7 +295,7 @@ def speed_to_command(speed, params: HeatPumpParams):
     return result if result.ndim else float(result)
 
 
-def airflow_fraction(speed, params: HeatPumpParams):
+def airflow_fraction(speed, params: HeatPumpParams | CycleParams):
     """
     Fan air flow as a fraction of nominal at a compressor speed (linear from the minimum).
 
@@ -240,7 +303,7 @@ def airflow_fraction(speed, params: HeatPumpParams):
     ----------
     speed : float or array
         Compressor speed (at least ``speed_min``). [rps]
-    params : HeatPumpParams
+    params : HeatPumpParams or CycleParams
         Uses ``airflow_min_fraction``, ``speed_min``, ``speed_max``.
 
     Returns
@@ -285,13 +348,13 @@ def fan_power(speed, params: HeatPumpParams, fan_out_fraction=1.0):
     return result if result.ndim else float(result)
 
 
-def physical_compressor(params: HeatPumpParams):
+def physical_compressor(params: HeatPumpParams | CycleParams):
     """
     The physically based compressor of :mod:`hvaclab.plant.compressor` as a cycle component.
 
     Parameters
     ----------
-    params : HeatPumpParams
+    params : HeatPumpParams or CycleParams
         Displacement and efficiency parameters.
 
     Returns
@@ -317,7 +380,7 @@ _HUM_RATIO_CONDENSER = 0.010
 
 
 def solve_cycle(
-    params: HeatPumpParams,
+    params: HeatPumpParams | CycleParams,
     speed,
     temp_in,
     hum_in,
@@ -333,8 +396,8 @@ def solve_cycle(
 
     Parameters
     ----------
-    params : HeatPumpParams
-        The unit.
+    params : HeatPumpParams or CycleParams
+        The unit; only its :class:`CycleParams` fields are read.
     speed : float or array
         Compressor speed, within [speed_min, speed_max]. [rps]
     temp_in : float or array

@@ -5,8 +5,10 @@ The time-stepping plant needs the cycle's steady state at every step (17 280 ste
 10 s). Solving the cycle there would cost milliseconds a step; instead the cycle is solved by
 :func:`~hvaclab.plant.heat_pump.solve_cycle` on a regular grid of (compressor speed, room air
 temperature, outdoor temperature, room humidity ratio), about 44 000 points in about 1 s, and
-stored on disk (:func:`~hvaclab.plant.refrigerant.cache_dir`) keyed by a hash of the unit's
-parameters. Stepping then costs one quadrilinear interpolation (about 6 us in pure Python).
+stored on disk (:func:`~hvaclab.plant.refrigerant.cache_dir`) keyed by a hash of the parameters
+the cycle solver reads (:class:`~hvaclab.plant.heat_pump.CycleParams`): units that differ only
+in their fans, controls, ramp or time constants share one map. Stepping then costs one
+quadrilinear interpolation (about 6 us in pure Python).
 
 Grid nodes above saturation (humidity ratios that cannot occur at that air temperature) carry
 the values at saturation. Queries outside the grid are clamped to its edge; the plant reports
@@ -26,7 +28,7 @@ from importlib import metadata
 import numpy as np
 
 from hvaclab.errors import ConfigError
-from hvaclab.plant.heat_pump import HeatPumpParams, solve_cycle
+from hvaclab.plant.heat_pump import CycleParams, HeatPumpParams, solve_cycle
 from hvaclab.plant.refrigerant import cache_dir, source_digest
 from hvaclab.psychro import P_STANDARD, hum_ratio_sat
 
@@ -60,7 +62,9 @@ _PHYSICS_SOURCES = (
     "plant/heat_pump.py",
     "plant/performance_map.py",
 )
-_SCHEMA = 1
+#: Version of the cache key's format: 2 hashes the cycle's parameters only (1 hashed every
+#: HeatPumpParams field). It is part of the hashed key, so another version's files are never read.
+_SCHEMA = 2
 
 
 @dataclass(frozen=True)
@@ -71,8 +75,8 @@ class PerformanceMap:
     Build it with :func:`performance_map`; do not construct it by hand.
     """
 
-    params: HeatPumpParams
-    """The unit the map belongs to."""
+    params: CycleParams
+    """The cycle parameters the map was solved for (shared by every unit that has them)."""
     pressure: float
     """Barometric pressure the map was solved at. [Pa]"""
     lower: tuple[float, float, float, float]
@@ -192,7 +196,7 @@ class PerformanceMap:
         return interp
 
 
-def _grid(params: HeatPumpParams):
+def _grid(params: CycleParams):
     speed_step = (params.speed_max - params.speed_min) / (_SPEED_POINTS - 1)
     t, o, h = (a for k in ("temp_in", "temp_out", "hum_in") if (a := AXES[k]) is not None)
     lower = (float(params.speed_min), t[0], o[0], h[0])
@@ -201,7 +205,7 @@ def _grid(params: HeatPumpParams):
     return lower, step, shape
 
 
-def _solve_grid(params: HeatPumpParams, pressure: float) -> np.ndarray:
+def _solve_grid(params: CycleParams, pressure: float) -> np.ndarray:
     lower, step, shape = _grid(params)
     axes = [lo + st * np.arange(n) for lo, st, n in zip(lower, step, shape, strict=True)]
     speed, temp_in, temp_out, hum_in = np.meshgrid(*axes, indexing="ij")
@@ -210,13 +214,13 @@ def _solve_grid(params: HeatPumpParams, pressure: float) -> np.ndarray:
     return np.stack([cycle[name] for name in QUANTITIES], axis=-1)
 
 
-def _cache_key(params: HeatPumpParams, pressure: float) -> str:
+def _cache_key(params: CycleParams, pressure: float) -> str:
     try:
         coolprop = metadata.version("CoolProp")
     except metadata.PackageNotFoundError:  # pragma: no cover
         coolprop = "unknown"
     payload = {
-        "params": dataclasses.asdict(params),
+        "cycle": dataclasses.asdict(params),
         "pressure": round(float(pressure), 3),
         "grid": _grid(params),
         "quantities": QUANTITIES,
@@ -231,15 +235,20 @@ _MEMORY: dict[str, PerformanceMap] = {}
 
 
 def performance_map(
-    params: HeatPumpParams | None = None, pressure: float = P_STANDARD, *, use_cache: bool = True
+    params: HeatPumpParams | CycleParams | None = None,
+    pressure: float = P_STANDARD,
+    *,
+    use_cache: bool = True,
 ) -> PerformanceMap:
     """
     The performance map of a unit: from memory, from the disk cache, or solved now.
 
     Parameters
     ----------
-    params : HeatPumpParams, optional
-        The unit (default: the default unit).
+    params : HeatPumpParams or CycleParams, optional
+        The unit, or its cycle's parameters (default: the default unit). The map is built
+        from and cached by :class:`~hvaclab.plant.heat_pump.CycleParams` alone: units that
+        differ only in other fields get the same map.
     pressure : float, default 101325
         Barometric pressure at the site. [Pa]
     use_cache : bool, default True
@@ -249,7 +258,14 @@ def performance_map(
     -------
     PerformanceMap
     """
-    params = params or HeatPumpParams()
+    if params is None:
+        params = HeatPumpParams()
+    if isinstance(params, HeatPumpParams):
+        params = params.cycle
+    if not isinstance(params, CycleParams):
+        raise ConfigError(
+            f"a performance map needs HeatPumpParams or CycleParams, got {type(params).__name__}"
+        )
     key = _cache_key(params, pressure)
     if use_cache and key in _MEMORY:
         return _MEMORY[key]

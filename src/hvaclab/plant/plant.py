@@ -169,7 +169,7 @@ class Plant:
         self._ad, self._bd, self._am, self._bm = self.network.discretise(self.dt)
         self._prepare_boundary()
         self.map: PerformanceMap = performance_map(
-            self.heat_pump, pressure=float(np.mean(self._boundary["pressure"]))
+            self.heat_pump.cycle, pressure=float(np.mean(self._boundary["pressure"]))
         )
         self._interp = self.map.loop_interpolator()
         if fast and not kernel.AVAILABLE:
