@@ -30,7 +30,7 @@ from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult
 from hvaclab.parallel import fork_map
-from hvaclab.plant.plant import PlantResult
+from hvaclab.plant.result import PlantResult
 from hvaclab.ranges import check_resample
 from hvaclab.sim import ClosedLoopResult
 from hvaclab.sim.scenario import Scenario

@@ -43,7 +43,7 @@ from hvaclab.bench.kpis import step_kpis
 from hvaclab.comfort import ComfortBand
 from hvaclab.errors import CommandError, ConfigError
 from hvaclab.interfaces import ELECTRICITY_PRICE
-from hvaclab.plant.plant import PlantState
+from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop
 from hvaclab.sim.scenario import Scenario
 from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
