@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.errors import CommandError, ConfigError
+from hvaclab.observation import Observation
 from hvaclab.plant import kernel, packing, reference
 from hvaclab.plant.heat_pump import HeatPumpParams, command_to_speed, fan_power, speed_to_command
 from hvaclab.plant.house import HouseNetwork, HouseParams, house_network, solar_gains
@@ -228,7 +229,7 @@ class Plant:
         self._kernel_inputs = (par, *self._steps, *grid, table)
         self._held = (np.empty(1), np.empty(1))  # an advance's command and its speed
 
-    def reset(self, initial: PlantState | None = None) -> dict:
+    def reset(self, initial: PlantState | None = None) -> Observation:
         """
         Return to the start of the period with the unit off.
 
@@ -300,13 +301,13 @@ class Plant:
         """True once the whole weather period has been simulated."""
         return self.k >= self.n_steps
 
-    def observe(self) -> dict:
+    def observe(self) -> Observation:
         """
         What a thermostat or controller can measure now.
 
         Returns
         -------
-        dict
+        Observation
             ``time`` [s], ``temp_in`` [°C], ``hum_ratio_in`` [kg/kg], ``temp_out`` [°C] (at the
             current step), ``power_elec`` [W] (average over the last step), ``speed`` [-]
             (actual speed in command units: 0.23 at 30 rps, 1 at 120 rps), ``running`` (bool),
@@ -314,22 +315,22 @@ class Plant:
             by an override such as the gradient rule really sent).
         """
         k = min(self.k, self.n_steps - 1)
-        return {
-            "time": self.time,
-            "temp_in": self._x[0],
-            "hum_ratio_in": self._x[2],
-            "temp_out": float(self._steps[2][k]),
-            "power_elec": self._last_power_elec,
-            "speed": float(speed_to_command(self._speed, self.heat_pump)),
-            "running": self._speed > 0.0,
-            "command": self._last_command,
-        }
+        return Observation(
+            self.time,
+            self._x[0],
+            self._x[2],
+            float(self._steps[2][k]),
+            self._last_power_elec,
+            float(speed_to_command(self._speed, self.heat_pump)),
+            self._speed > 0.0,
+            self._last_command,
+        )
 
-    def step(self, command: float) -> dict:
+    def step(self, command: float) -> Observation:
         """Advance one plant step with ``command`` held; returns the new observation."""
         return self.advance(command, self.dt)
 
-    def advance(self, command: float, duration: float) -> dict:
+    def advance(self, command: float, duration: float) -> Observation:
         """
         Advance by ``duration`` (rounded to whole steps, at least one) with ``command`` held.
 

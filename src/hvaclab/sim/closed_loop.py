@@ -27,13 +27,11 @@ import pandas as pd
 
 from hvaclab.control.base import Controller
 from hvaclab.errors import ConfigError
+from hvaclab.observation import Observation
 from hvaclab.plant.plant import Plant
 from hvaclab.plant.result import PlantResult
 from hvaclab.plant.state import PlantState
 from hvaclab.sim.forecast import ForecastProvider, PerfectForecast
-
-#: What the loop uses of a controller (:class:`~hvaclab.control.Controller`'s protocol).
-_PROTOCOL = ("id", "sample_time", "horizon", "reset", "step", "info")
 
 
 @dataclass(frozen=True)
@@ -125,9 +123,10 @@ class ClosedLoop:
     ):
         if not isinstance(plant, Plant):
             raise ConfigError("ClosedLoop needs a Plant")
-        if controller is not None and not all(hasattr(controller, a) for a in _PROTOCOL):
+        if controller is not None and not isinstance(controller, Controller):
             raise ConfigError(
-                f"the controller must follow hvaclab's protocol ({', '.join(_PROTOCOL)})"
+                "the controller must follow hvaclab's protocol (hvaclab.control.Controller: "
+                "id, sample_time, horizon, reset, step, info)"
             )
         self.plant = plant
         self.controller = controller
@@ -137,7 +136,7 @@ class ClosedLoop:
             self._period_steps = max(1, round(steps))
         self.reset(seed=seed, initial=initial)
 
-    def reset(self, *, seed: int | None = 0, initial: PlantState | None = None) -> dict:
+    def reset(self, *, seed: int | None = 0, initial: PlantState | None = None) -> Observation:
         """Back to the start: plant, controller and forecast reset; returns the observation."""
         self.observation = self.plant.reset(initial)
         if self.controller is not None:
@@ -176,7 +175,7 @@ class ClosedLoop:
         self._times.append(t)
         self._u_controller = command
 
-    def advance(self, seconds: float, override: float | None = None) -> dict:
+    def advance(self, seconds: float, override: float | None = None) -> Observation:
         """
         Advance by ``seconds`` (whole plant steps, fewer at the end of the period).
 
