@@ -339,7 +339,7 @@ def test_sweep_without_a_live_worker_gives_up_with_status_1(tmp_path, capsys):
 
 
 def test_example_campaign_starts_with_controllers_and_forecasts_mixed():
-    from hvaclab.bench.campaign import example_campaign
+    from hvaclab.bench.examples import example_campaign
     from hvaclab.control import registered
 
     cases = example_campaign().cases

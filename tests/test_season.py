@@ -111,7 +111,7 @@ def test_bad_season_options_are_one_error_line(extra, needle, tmp_path, capsys):
 
 
 def test_the_season_example_campaign_is_a_season_per_controller():
-    from hvaclab.bench.campaign import example_campaign
+    from hvaclab.bench.examples import example_campaign
     from hvaclab.control import registered
 
     campaign = example_campaign("season")

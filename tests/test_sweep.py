@@ -15,15 +15,12 @@ import time
 import tomllib
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from hvaclab.bench.campaign import (
-    SCALED_FIELDS,
-    example_campaign,
-    load_campaign,
-    parse_campaign,
-    scaled_heat_pump,
-)
+from hvaclab.bench.campaign import load_campaign, parse_campaign
+from hvaclab.bench.cases import SCALED_FIELDS, Case, WeatherSpec, scaled_heat_pump
+from hvaclab.bench.examples import example_campaign
 from hvaclab.bench.store import ResultStore
 from hvaclab.bench.sweep import REPRODUCIBLE_KPIS, run_sweep
 from hvaclab.errors import ConfigError, WeatherError
@@ -181,6 +178,98 @@ def test_case_ids_are_stable_hashes_of_the_canonical_settings():
     # The plant key ignores controller, forecast and seed: identification is shared.
     mpc = _campaign('[[cases]]\ncontroller = "mpc"\nforecast_rmse = 1.0\nseed = 3\n').cases[0]
     assert mpc.plant_key == base.plant_key
+
+
+#: Ids and plant keys computed by revision de4aa65 (before cases held HouseParams and
+#: HeatPumpParams): a store written then must resume, so these must never change.
+PINNED_EXAMPLE = [
+    ("on-off", 0.0, "9d80c81a647821fd"),
+    ("pi-hysteresis", 0.5, "ad8994d80237be48"),
+    ("pi-variable-setpoint", 1.0, "ec62ca4919836262"),
+    ("pi-variable-setpoint-gradient", 0.0, "9564d3804f5bedf8"),
+    ("mpc", 0.5, "46ce5a725f3f9484"),
+]
+PINNED_CUSTOM = """
+[campaign]
+dt = 5.0
+warmup = 12
+[heat_pump]
+ua_cond = 1800
+refrigerant = "R32"
+[comfort]
+lower = 23.5
+upper = 26
+[controllers.mpc]
+weight_mv = 3.0
+[houses.leaky]
+air_changes = 1.5
+storeys = 2
+[[cases]]
+controller = "mpc"
+house = {floor_area = 150, mass_class = "heavy", u_wall = 1}
+unit_scale = 1.5
+forecast_rmse = 0.5
+seed = 3
+weather = {name = "hot-dry", hours = 24}
+[[cases]]
+controller = "on-off"
+house = "leaky"
+unit_scale = 0.75
+weather = {name = "tirana-year", start = "06-01", hours = 2928}
+[[cases]]
+controller = "pi-hysteresis"
+house = "insulated"
+"""
+# (controller, house label, id, plant key), from revision de4aa65.
+PINNED_CUSTOM_IDS = [
+    ("mpc", "custom-d2103f", "59543f32a4e66f00", "dde70cd506f97ae3"),
+    ("on-off", "leaky", "216f50c7d113505a", "463ffad66b048bfb"),
+    ("pi-hysteresis", "insulated", "71f56f474d9c2071", "a9ae597d412cfe53"),
+]
+
+
+def test_case_ids_are_those_of_revision_de4aa65():
+    first = example_campaign().cases[:5]
+    assert [(c.controller, c.forecast_rmse, c.id) for c in first] == PINNED_EXAMPLE
+    assert {c.plant_key for c in first} == {"a9eef8aa6514ab2b"}
+    cases = _campaign(PINNED_CUSTOM).cases
+    assert [(c.controller, c.house, c.id, c.plant_key) for c in cases] == PINNED_CUSTOM_IDS
+    # The same case built from objects (not from TOML) has the same id.
+    mpc = cases[0]
+    rebuilt = Case(
+        weather=WeatherSpec("hot-dry", hours=24.0),
+        house="custom-d2103f",
+        house_params=mpc.house_params,
+        base_unit=HeatPumpParams(ua_cond=1800.0, refrigerant="R32"),
+        unit_scale=1.5,
+        controller="mpc",
+        controller_settings={"weight_mv": 3.0},
+        forecast_rmse=0.5,
+        seed=3,
+        dt=5.0,
+        comfort=mpc.comfort,
+        warmup_hours=12.0,
+    )
+    assert rebuilt.id == mpc.id and rebuilt == mpc
+
+
+def test_a_cases_scenario_is_its_plant_and_forecast():
+    case = _campaign(PINNED_CUSTOM).cases[0]
+    scenario = case.scenario()
+    assert scenario.house == case.house_params
+    assert scenario.heat_pump == scaled_heat_pump(case.base_unit, 1.5)
+    assert scenario.heat_pump.ua_cond == 1.5 * 1800.0 and scenario.heat_pump.refrigerant == "R32"
+    assert (scenario.dt, scenario.warmup_hours, scenario.seed) == (5.0, 12.0, 3)
+    assert scenario.forecast.label == "noisy:0.5" and scenario.band == case.comfort
+    # The period, after 12 h of warm-up (the 48 h profile's first day repeated).
+    assert scenario.weather.duration == 24 * 3600.0
+    assert scenario.plant_weather.duration == 36 * 3600.0
+    assert scenario.warmup_weather == "first day repeated"
+    assert _campaign('[[cases]]\ncontroller = "on-off"\n').cases[0].forecast.kind == "perfect"
+    # A season's warm-up is the data before it.
+    season = _campaign(PINNED_CUSTOM).cases[1].scenario()
+    assert season.warmup_weather == "preceding data"
+    assert season.plant_weather.start == season.weather.start - pd.Timedelta(hours=12)
 
 
 def test_unit_scale_multiplies_size_fields_only():
@@ -398,8 +487,6 @@ def test_timeseries_are_written_as_parquet_before_the_row(tmp_path):
         """
     )
     run_sweep(camp, tmp_path, serial=True)
-    import pandas as pd
-
     frame = pd.read_parquet(tmp_path / "timeseries" / f"{camp.cases[0].id}.parquet")
     assert len(frame) == 12 * 360 and "temp_in" in frame  # 12 h of 10 s steps
 
@@ -426,13 +513,13 @@ def test_a_case_runs_the_benchmarks_warmup_and_gives_its_kpis():
     # The same controller on the same plant: a sweep case and the benchmark agree to 1e-9,
     # both after the default 24 h warm-up (left out of the KPIs).
     from hvaclab.bench.benchmark import run_benchmark
-    from hvaclab.bench.sweep import clear_plant_cache, run_case
+    from hvaclab.bench.sweep import clear_plant_cache, run_sweep_case
     from hvaclab.control import reference_id
 
     clear_plant_cache()
     case = _campaign(f'[[cases]]\ncontroller = "{reference_id()}"\n').cases[0]
     assert case.warmup_hours == 24.0
-    outcome = run_case(case, None)
+    outcome = run_sweep_case(case, None)
     bench = run_benchmark(controllers=(reference_id(),)).kpis[reference_id()]
     for key in ("energy_elec", "discomfort", "temp_in_mean", "compressor_starts"):
         assert outcome["kpis"][key] == pytest.approx(getattr(bench, key), rel=1e-9, abs=1e-12)
@@ -446,8 +533,6 @@ def test_a_case_runs_the_benchmarks_warmup_and_gives_its_kpis():
 
 
 def test_the_savings_table_applies_the_end_state_correction():
-    import pandas as pd
-
     from hvaclab.bench.sweep import savings_table
     from hvaclab.control import reference_id
 

@@ -1,5 +1,5 @@
 """
-Sweep campaigns: the TOML file, its expansion into cases, and each case's stable id.
+Sweep campaigns: the TOML file and its expansion into cases (:class:`~hvaclab.bench.cases.Case`).
 
 A campaign is a list of cases. Each case is one closed-loop run: a weather period, a house, a
 unit (the base unit scaled by ``unit_scale``), a controller, a forecast error and a seed. The
@@ -36,44 +36,31 @@ file gives them as axes expanded to their product (``[axes]``), as explicit case
 
 Every unknown section or key is a :class:`~hvaclab.errors.ConfigError` that names it.
 
-A case's id is the first 16 hex digits of the SHA-256 of its canonical settings
-(:meth:`Case.settings`): JSON with sorted keys, numbers as floats where the setting is a
-float, house and unit given as their differences from hvaclab's defaults (so a preset and the
-same values written inline share an id), weather files as absolute paths, and only the
-settings of the case's own controller. The id does not include the hvaclab version (stored
-beside each result instead), so an upgrade resumes a campaign instead of restarting it.
+Case ids: :mod:`hvaclab.bench.cases`. The built-in campaigns: :mod:`hvaclab.bench.examples`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
-import math
 import os
-import tomllib
 from dataclasses import dataclass, field
-from functools import cached_property
 from pathlib import Path
 
 from hvaclab.bench.benchmark import default_controllers
-from hvaclab.bench.config import BenchmarkConfig
-from hvaclab.comfort import ComfortBand, comfort_from_table, default_band
-from hvaclab.control import reference_id, registered, spec
+from hvaclab.bench.cases import HOURS_DEFAULT, Case, WeatherSpec, differences, scaled_heat_pump
+from hvaclab.comfort import comfort_from_table
+from hvaclab.control import registered
 from hvaclab.control.registry import check_settings
 from hvaclab.errors import ConfigError
-from hvaclab.io import HASH_DIGITS, read_toml, settings_hash
+from hvaclab.io import read_toml, settings_hash
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HOUSE_PRESETS, HouseParams
-from hvaclab.ranges import check_step, check_warmup
-from hvaclab.weather import bundled_names, load_weather
-from hvaclab.weather.core import _parse_month_day, with_warmup
-from hvaclab.weather.synthetic import CLIMATES, synthetic_names, synthetic_profile
+from hvaclab.ranges import check_number, check_step, check_warmup
+from hvaclab.weather import bundled_names
+from hvaclab.weather.core import _parse_month_day
+from hvaclab.weather.synthetic import synthetic_names
 
-#: Version of the canonical settings; part of every id (bump it only to invalidate all ids).
-SETTINGS_SCHEMA = 2  # 2: a warm-up before every period (its results differ from 1's)
-#: Hex digits of SHA-256 kept in an id (64 bits: no collision in any realistic store).
-ID_DIGITS = HASH_DIGITS
 #: Sections of a campaign file.
 SECTIONS = ("campaign", "axes", "cases", "houses", "heat_pump", "comfort", "controllers")
 #: Keys of [campaign].
@@ -89,246 +76,12 @@ AXES = {
 }
 #: Keys of a weather table.
 WEATHER_KEYS = ("name", "file", "start", "hours")
-#: Length of a weather period when none is given. [h]
-HOURS_DEFAULT = 48.0
 #: Accepted range of ``unit_scale``. [-]
 UNIT_SCALE_RANGE = (0.25, 4.0)
 #: Accepted range of ``forecast_rmse`` (the noisy forecast's). [K]
 FORECAST_RMSE_RANGE = (0.0, 10.0)
 #: Longest plant step. [s]
 DT_MAX = 600.0
-#: HeatPumpParams fields multiplied by ``unit_scale``.
-SCALED_FIELDS = (
-    "displacement",
-    "ua_evap",
-    "ua_cond",
-    "airflow_in",
-    "airflow_out",
-    "power_fan_in",
-    "power_fan_out",
-)
-
-
-def _frozen(value):
-    """Lists to tuples and dicts to sorted pairs, recursively (hashable, order-free)."""
-    if isinstance(value, dict):
-        return tuple(sorted((k, _frozen(v)) for k, v in value.items()))
-    if isinstance(value, list | tuple):
-        return tuple(_frozen(v) for v in value)
-    return value
-
-
-def _thawed(pairs) -> dict:
-    """Inverse of :func:`_frozen` for a settings table (tuples stay tuples)."""
-    return {k: (_thawed(v) if _is_pairs(v) else v) for k, v in pairs}
-
-
-def _is_pairs(value) -> bool:
-    return (
-        isinstance(value, tuple)
-        and len(value) > 0
-        and all(isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str) for p in value)
-    )
-
-
-def _table(pairs) -> dict:
-    """A settings table of sorted pairs as a JSON object (empty: ``{}``)."""
-    return {k: _jsonable(v) for k, v in pairs}
-
-
-def _jsonable(value):
-    if _is_pairs(value):
-        return {k: _jsonable(v) for k, v in value}
-    if isinstance(value, tuple | list):
-        return [_jsonable(v) for v in value]
-    return value
-
-
-@dataclass(frozen=True)
-class WeatherSpec:
-    """Where a case's weather comes from."""
-
-    name: str | None = None
-    """A bundled or synthetic profile name (exactly one of `name` and `file` is set)."""
-    file: str | None = None
-    """Absolute path of an ``.epw`` or ``.csv`` file."""
-    start: str | None = None
-    """First day ``MM-DD`` (00:00 local); ``None``: the first stamp."""
-    hours: float = HOURS_DEFAULT
-    """Length of the period. [h]"""
-
-    @property
-    def label(self) -> str:
-        """Short label for tables: the name or the file's stem, then ``@start`` if given."""
-        base = self.name if self.name is not None else Path(str(self.file)).stem
-        base += f"@{self.start}" if self.start else ""
-        return base if self.hours == HOURS_DEFAULT else f"{base}/{self.hours:g}h"
-
-    def settings(self) -> dict:
-        """Canonical settings (part of the case id)."""
-        source = {"name": self.name} if self.name is not None else {"file": self.file}
-        return {**source, "start": self.start, "hours": self.hours}
-
-    def load(self):
-        """
-        The weather period (synthetic, bundled or read from the file).
-
-        Raises
-        ------
-        WeatherError, InputFileError
-            If the file is missing, unreadable or the period is not in it.
-        """
-
-        if self.name is not None and self.name in CLIMATES:
-            return synthetic_profile(self.name).select(self.start, self.hours)
-        return self.source().select(self.start, self.hours)
-
-    def source(self):
-        """All of the weather data the period is cut from (for its warm-up)."""
-        if self.name is not None and self.name in CLIMATES:
-            return synthetic_profile(self.name)
-        return load_weather(self.name if self.name is not None else self.file)
-
-    def load_with_warmup(self, hours: float):
-        """The period preceded by ``hours`` of warm-up (:func:`~hvaclab.weather.core.with_warmup`);
-        returns ``(weather, how)``."""
-        source = self.source()
-        return with_warmup(source.select(self.start, self.hours), hours, source)
-
-
-def scaled_heat_pump(params, scale: float):
-    """
-    A unit ``scale`` times the size of ``params``.
-
-    Parameters
-    ----------
-    params : HeatPumpParams
-        The base unit.
-    scale : float
-        Size factor. [-]
-
-    Returns
-    -------
-    HeatPumpParams
-        Displacement, both coil conductances, both nominal air flows and both fan powers
-        multiplied by ``scale`` (:data:`SCALED_FIELDS`); speeds, efficiencies, time constants,
-        standby power and controls unchanged.
-
-    Notes
-    -----
-    Scaling the swept volume, the coils' UA and their air flows together keeps the specific
-    quantities (UA per air flow, refrigerant flow per UA) and hence the cycle's temperatures:
-    capacity and compressor power scale by about ``scale`` and the COP stays about the same.
-    The coils' thermal lags (``tau_evap``, ``tau_cond``) are kept, as for a family of units
-    built on one platform.
-    """
-    return params.replace(**{name: getattr(params, name) * scale for name in SCALED_FIELDS})
-
-
-def _comfort_settings(band: ComfortBand) -> dict:
-    """The band's part of a case's canonical settings (an air band keeps its former form, so
-    case ids of existing stores do not change)."""
-    out: dict = {"lower": band.lower, "upper": band.upper}
-    if band.basis != "air":
-        out["basis"] = band.basis
-    return out
-
-
-@dataclass(frozen=True)
-class Case:
-    """One closed-loop run of a campaign."""
-
-    weather: WeatherSpec
-    """The weather period."""
-    house: str = "default"
-    """House label: the preset's name, or ``custom-<hash>`` for an inline table."""
-    house_overrides: tuple = ()
-    """Changes to the default HouseParams, as sorted ``(field, value)`` pairs."""
-    heat_pump_overrides: tuple = ()
-    """Changes to the default HeatPumpParams (before scaling), as sorted pairs."""
-    unit_scale: float = 1.0
-    """Size of the unit relative to the base unit (:func:`scaled_heat_pump`). [-]"""
-    controller: str = field(default_factory=reference_id)
-    """Controller id (default: the registry's reference controller)."""
-    controller_settings: tuple = ()
-    """Settings of this controller, as sorted pairs."""
-    forecast_rmse: float = 0.0
-    """RMSE of the noisy temperature forecast far ahead; 0 is the perfect forecast. [K]"""
-    seed: int = 0
-    """Seed of the controller and of the forecast errors."""
-    dt: float = 10.0
-    """Plant step. [s]"""
-    comfort: ComfortBand = field(default_factory=default_band)
-    """Comfort definition."""
-    warmup_hours: float = 24.0
-    """Warm-up before the period, run with the same controller, outside the KPIs. [h]"""
-
-    def settings(self) -> dict:
-        """Canonical settings: everything that determines the run (its id is their hash)."""
-        return {
-            "schema": SETTINGS_SCHEMA,
-            "weather": self.weather.settings(),
-            "house": _table(self.house_overrides),
-            "heat_pump": _table(self.heat_pump_overrides),
-            "unit_scale": self.unit_scale,
-            "controller": self.controller,
-            "controller_settings": _table(self.controller_settings),
-            "forecast_rmse": self.forecast_rmse,
-            "seed": self.seed,
-            "dt": self.dt,
-            "comfort": _comfort_settings(self.comfort),
-            "warmup_hours": self.warmup_hours,
-        }
-
-    @cached_property
-    def id(self) -> str:
-        """Stable id: hash of :meth:`settings`."""
-        return settings_hash(self.settings())
-
-    @cached_property
-    def plant_key(self) -> str:
-        """Hash of what determines the plant (weather, house, unit, step): the
-        identification is shared by all cases with the same key."""
-        s = self.settings()
-        keys = ("weather", "house", "heat_pump", "unit_scale", "dt", "warmup_hours")
-        return settings_hash({k: s[k] for k in keys})
-
-    @property
-    def models_needed(self) -> frozenset[str]:
-        """The designs the controller needs (its spec's design), or none."""
-
-        name = spec(self.controller).design
-        return frozenset() if name is None else frozenset({name})
-
-    @property
-    def forecast(self) -> str:
-        """Forecast spelling for :func:`~hvaclab.sim.forecast_provider`."""
-        return "perfect" if self.forecast_rmse == 0.0 else f"noisy:{self.forecast_rmse!r}"
-
-    def house_params(self):
-        """The house (:class:`~hvaclab.plant.house.HouseParams`)."""
-
-        return HouseParams(**dict(self.house_overrides))
-
-    def heat_pump_params(self):
-        """The scaled unit (:class:`~hvaclab.plant.heat_pump.HeatPumpParams`)."""
-
-        return scaled_heat_pump(HeatPumpParams(**dict(self.heat_pump_overrides)),
-                                self.unit_scale)  # fmt: skip
-
-    def band(self):
-        """The comfort definition (:class:`~hvaclab.comfort.ComfortBand`)."""
-        return self.comfort
-
-    def controller_config(self):
-        """A BenchmarkConfig carrying this case's plant, band and controller settings."""
-
-        return BenchmarkConfig(
-            house=self.house_params(),
-            heat_pump=self.heat_pump_params(),
-            band=self.band(),
-            controllers={self.controller: _thawed(self.controller_settings)},
-        )
 
 
 @dataclass(frozen=True)
@@ -372,18 +125,9 @@ def _check_keys(table, allowed, where: str) -> None:
         )
 
 
-def _number(value, where: str, low: float, high: float, *, low_open: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{where} = {value!r} is not a number")
-    ok = (low < value if low_open else low <= value) and value <= high
-    if not ok:
-        bracket = "(" if low_open else "["
-        raise ConfigError(f"{where} = {value!r} is outside {bracket}{low:g}, {high:g}]")
-    return float(value)
-
-
-def _overrides(cls, values: dict, where: str) -> tuple:
-    """Validated changes to a parameter dataclass's defaults, as sorted pairs."""
+def _params(cls, values: dict, where: str):
+    """A parameter dataclass (HouseParams, HeatPumpParams) from a table of changes to its
+    defaults, validated."""
     fields = {f.name: f for f in dataclasses.fields(cls)}
     _check_keys(values, tuple(fields), where)
     defaults = cls()
@@ -395,12 +139,11 @@ def _overrides(cls, values: dict, where: str) -> tuple:
         if value != default:
             normal[name] = value
     try:
-        cls(**normal)
+        return cls(**normal)
     except TypeError as exc:
         raise ConfigError(f"{where}: {exc}") from None
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
-    return tuple(sorted(normal.items()))
 
 
 class _Parser:
@@ -418,8 +161,8 @@ class _Parser:
         self.name = head.get("name", Path(where).stem)
         if not isinstance(self.name, str) or not self.name.strip():
             raise ConfigError(f"{where} [campaign] name must be a non-empty string")
-        self.dt = _number(head.get("dt", 10.0), f"{where} [campaign] dt", 0.0, DT_MAX,
-                          low_open=True)  # fmt: skip
+        self.dt = check_number(head.get("dt", 10.0), f"{where} [campaign] dt", 0.0, DT_MAX,
+                               low_open=True)  # fmt: skip
         self.timeseries = head.get("timeseries", False)
         if not isinstance(self.timeseries, bool):
             raise ConfigError(f"{where} [campaign] timeseries must be true or false")
@@ -434,8 +177,8 @@ class _Parser:
             or (self.batch_size < 0)
         ):
             raise ConfigError(f"{where} [campaign] batch_size must be a whole number >= 0")
-        self.heat_pump = _overrides(HeatPumpParams, data.get("heat_pump", {}),
-                                    f"{where} [heat_pump]")  # fmt: skip
+        self.heat_pump = _params(HeatPumpParams, data.get("heat_pump", {}),
+                                 f"{where} [heat_pump]")  # fmt: skip
         self.band = comfort_from_table(data.get("comfort", {}), f"{where} [comfort]")
         controllers = data.get("controllers", {})
         _check_keys(controllers, self.registered, f"{where} [controllers]")
@@ -447,16 +190,16 @@ class _Parser:
                 check_settings(cid, settings)
             except ConfigError as exc:
                 raise ConfigError(f"{where} [controllers.{cid}]: {exc}") from None
-        self.controller_settings = {cid: _frozen(s) for cid, s in controllers.items()}
+        self.controller_settings = controllers
         houses = data.get("houses", {})
         if not isinstance(houses, dict):
             raise ConfigError(f"{where} [houses] must hold tables [houses.NAME]")
-        self.houses = {name: _overrides(HouseParams, values, f"{where} house preset {name!r}")
+        self.houses = {name: _params(HouseParams, values, f"{where} house preset {name!r}")
                        for name, values in HOUSE_PRESETS.items()}  # fmt: skip
         for name, values in houses.items():
             if name in HOUSE_PRESETS:
                 raise ConfigError(f"{where} [houses.{name}] redefines a built-in house preset")
-            self.houses[name] = _overrides(HouseParams, values, f"{where} [houses.{name}]")
+            self.houses[name] = _params(HouseParams, values, f"{where} [houses.{name}]")
 
     # -- one value of each axis -----------------------------------------------------------
 
@@ -476,8 +219,8 @@ class _Parser:
             raise ConfigError(f"{where}: weather start {start!r} must be a string 'MM-DD'")
         if start is not None:
             _parse_month_day(start, where)
-        hours = _number(table.get("hours", HOURS_DEFAULT), f"{where} weather hours", 0.0,
-                        24.0 * 366, low_open=True)  # fmt: skip
+        hours = check_number(table.get("hours", HOURS_DEFAULT), f"{where} weather hours", 0.0,
+                             24.0 * 366, low_open=True)  # fmt: skip
         check_step(self.dt, hours * 3600.0, f"{self.where} [campaign] dt")
         if "name" in table:
             if table["name"] not in names:
@@ -497,7 +240,7 @@ class _Parser:
         full = full if full.is_absolute() else self.base / full
         return WeatherSpec(file=os.path.abspath(full), start=start, hours=hours)
 
-    def house(self, value, where: str) -> tuple[str, tuple]:
+    def house(self, value, where: str) -> tuple[str, HouseParams]:
 
         if isinstance(value, str):
             if value not in self.houses:
@@ -506,14 +249,14 @@ class _Parser:
                     f"({', '.join(self.houses)}) or a table of HouseParams fields"
                 )
             return value, self.houses[value]
-        overrides = _overrides(HouseParams, value, f"{where} house")
-        return f"custom-{settings_hash(_table(overrides), 6)}", overrides
+        house = _params(HouseParams, value, f"{where} house")
+        return f"custom-{settings_hash(differences(house), 6)}", house
 
     def unit_scale(self, value, where: str) -> float:
 
-        scale = _number(value, f"{where} unit_scale", *UNIT_SCALE_RANGE)
+        scale = check_number(value, f"{where} unit_scale", *UNIT_SCALE_RANGE)
         try:
-            scaled_heat_pump(HeatPumpParams(**dict(self.heat_pump)), scale)
+            scaled_heat_pump(self.heat_pump, scale)
         except ConfigError as exc:
             raise ConfigError(
                 f"{where}: unit_scale {scale:g} gives an invalid unit ({exc})"
@@ -529,7 +272,7 @@ class _Parser:
         return value
 
     def forecast_rmse(self, value, where: str) -> float:
-        return _number(value, f"{where} forecast_rmse", *FORECAST_RMSE_RANGE)
+        return check_number(value, f"{where} forecast_rmse", *FORECAST_RMSE_RANGE)
 
     def seed(self, value, where: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
@@ -539,15 +282,15 @@ class _Parser:
     # -- cases ----------------------------------------------------------------------------
 
     def case(self, values: dict, where: str) -> Case:
-        house, house_overrides = values["house"]
+        house, house_params = values["house"]
         return Case(
             weather=values["weather"],
             house=house,
-            house_overrides=house_overrides,
-            heat_pump_overrides=self.heat_pump,
+            house_params=house_params,
+            base_unit=self.heat_pump,
             unit_scale=values["unit_scale"],
             controller=values["controller"],
-            controller_settings=self.controller_settings.get(values["controller"], ()),
+            controller_settings=self.controller_settings.get(values["controller"], {}),
             forecast_rmse=values["forecast_rmse"],
             seed=values["seed"],
             dt=self.dt,
@@ -657,73 +400,3 @@ def load_campaign(path) -> Campaign:
     path = Path(path)
     data = read_toml(path, "campaign file")
     return parse_campaign(data, str(path), path.resolve().parent)
-
-
-#: The built-in campaign of ``hvaclab sweep --example``: the Tirana profile and the three
-#: synthetic design days x the seven controllers x three forecast errors x three seeds
-#: (4 x 7 x 3 x 3 = 252 cases of 48 h).
-EXAMPLE_TOML = """\
-[campaign]
-name = "example"
-
-[axes]
-weather = ["tirana-2023-07", "hot-dry", "hot-humid", "temperate"]
-controllers = {controllers}
-forecast_rmse = [0.0, 0.5, 1.0]
-seeds = [0, 1, 2]
-"""
-
-
-#: ``hvaclab sweep --example season``: a cooling season (1 June to 30 September) of each
-#: bundled climate that has one (the synthetic Tirana year; the design-day profiles are 48 h)
-#: x the seven controllers, perfect forecast (7 cases of 122 days).
-SEASON_TOML = """\
-[campaign]
-name = "example-season"
-
-[axes]
-weather = [{name = "tirana-year", start = "06-01", hours = 2928}]
-controllers = {controllers}
-forecast_rmse = [0.0]
-seeds = [0]
-"""
-
-#: The built-in campaigns by name (``hvaclab sweep --example [NAME]``).
-EXAMPLES = {"48h": EXAMPLE_TOML, "season": SEASON_TOML}
-
-
-def example_toml(kind: str = "48h") -> str:
-    """A built-in campaign's TOML (:data:`EXAMPLES`), with every registered controller."""
-    if kind not in EXAMPLES:
-        raise ConfigError(
-            f"unknown example campaign {kind!r}; expected one of {', '.join(EXAMPLES)}"
-        )
-    return EXAMPLES[kind].replace("{controllers}", json.dumps(list(registered())))
-
-
-def example_campaign(kind: str = "48h") -> Campaign:
-    """
-    The built-in campaign (:func:`example_toml`), ordered so that its first cases span the
-    controllers and the forecast errors (``--example --limit 6`` runs six controllers under
-    all three forecast errors, not six identical On-Off runs).
-
-    Notes
-    -----
-    The cases are in blocks of one case per controller; within a block, controller ``i`` has
-    forecast error ``(i + b) mod 3`` for block ``b``; blocks go through the forecast errors,
-    then the climates, then the seeds. Every case of the axes' product appears once (ids do not
-    depend on the order). ``kind="season"``: :data:`SEASON_TOML`, one case per controller.
-    """
-    if kind != "48h":
-        return parse_campaign(tomllib.loads(example_toml(kind)), f"example {kind}")
-    campaign = parse_campaign(tomllib.loads(example_toml()), "example")
-    data = tomllib.loads(example_toml())["axes"]
-    controllers, rmses = data["controllers"], [float(r) for r in data["forecast_rmse"]]
-    weathers = data["weather"]
-
-    def key(case: Case) -> tuple:
-        i = controllers.index(case.controller)
-        block = (rmses.index(case.forecast_rmse) - i) % len(rmses)
-        return (case.seed, weathers.index(case.weather.name), block, i)
-
-    return dataclasses.replace(campaign, cases=tuple(sorted(campaign.cases, key=key)))

@@ -15,6 +15,10 @@ which amortises the per-task overhead; each worker keeps the plants it built
 unreadable weather file, a solver error, ...) comes back as ``failed`` with its message; the
 rest go on. Only the driver writes the store.
 
+Each case runs through :func:`hvaclab.bench.case.run_case`: its scenario
+(:meth:`Case.scenario`) on the worker's plant, its controller built from the group's
+:class:`~hvaclab.design.Design` records (:func:`hvaclab.design.cached_design`).
+
 Dask is imported only when a sweep runs on it (``pip install hvaclab[sweep]``).
 """
 
@@ -32,16 +36,17 @@ from pathlib import Path
 from typing import Any
 
 from hvaclab import __version__, io
-from hvaclab.bench.benchmark import make_controller
-from hvaclab.bench.campaign import Campaign, Case
-from hvaclab.bench.kpis import KPI_UNITS, TIMING_KPIS, kpis, stored_heat_change
+from hvaclab.bench.campaign import Campaign
+from hvaclab.bench.case import run_case
+from hvaclab.bench.cases import Case
+from hvaclab.bench.kpis import KPI_UNITS, TIMING_KPIS
 from hvaclab.bench.store import ResultStore
 from hvaclab.control import reference_id, spec
-from hvaclab.design import design
+from hvaclab.design import Design, cached_design
 from hvaclab.errors import ConfigError
 from hvaclab.plant.plant import Plant
-from hvaclab.sim import forecast_provider, run_closed_loop
-from hvaclab.units import SECONDS_PER_HOUR
+from hvaclab.ranges import is_number
+from hvaclab.sim.scenario import Scenario
 
 #: Plants each worker keeps built (an LRU cache keyed by plant key).
 PLANT_CACHE_SIZE = 4
@@ -111,7 +116,7 @@ def _worker_name() -> str:
 
 def _worker_version() -> str:
     """hvaclab's version on a worker (also makes the worker import hvaclab)."""
-    from hvaclab.bench import benchmark  # noqa: F401 - warm the imports a case needs
+    from hvaclab.bench import case  # noqa: F401 - warm the imports a case needs
 
     return __version__
 
@@ -121,24 +126,33 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}"
 
 
-def plant_for(case: Case):
-    """The case's plant, from this process's cache (built on first use)."""
+def plant_for(case: Case) -> tuple[Scenario, Plant]:
+    """
+    The case's scenario (:meth:`Case.scenario`) and its plant, the plant from this thread's
+    cache (built on first use; the weather is read once per plant).
 
+    Returns
+    -------
+    scenario : Scenario
+    plant : Plant
+        ``scenario.plant()`` of the first case of this plant key (a case's run resets it).
+    """
     plants = _plants()
     key = case.plant_key
-    plant = plants.get(key)
-    if plant is not None:
+    found = plants.get(key)
+    if found is not None:
         plants.move_to_end(key)
-        return plant
-    weather, _ = case.weather.load_with_warmup(case.warmup_hours)
-    plant = Plant(case.house_params(), case.heat_pump_params(), weather, dt=case.dt)
-    plants[key] = plant
+        first, plant = found
+        return case.scenario(source=first.warmup_source), plant
+    scenario = case.scenario()
+    plant = scenario.plant()
+    plants[key] = (scenario, plant)
     while len(plants) > PLANT_CACHE_SIZE:
         plants.popitem(last=False)
-    return plant
+    return scenario, plant
 
 
-def identify_models(case: Case, needs) -> dict:
+def identify_models(case: Case, needs) -> dict[str, Design]:
     """
     Run the designs the controllers of a plant group need, on the case's plant.
 
@@ -152,31 +166,33 @@ def identify_models(case: Case, needs) -> dict:
     Returns
     -------
     dict
-        Design results by design name, as :func:`hvaclab.bench.benchmark.make_controller`
-        expects them.
+        :class:`~hvaclab.design.Design` records by design name (from this process's design
+        cache, :func:`hvaclab.design.cached_design`, when it has them).
     """
-
-    plant = plant_for(case)
-    return {name: design(name, plant).result for name in needs}
+    _, plant = plant_for(case)
+    return {name: cached_design(name, plant) for name in needs}
 
 
 def _identify_task(case: Case, needs: tuple[str, ...]) -> dict:
-    """Identification of one plant group: ``{"models": ...}`` or ``{"error": message}``."""
+    """Identification of one plant group: ``{"designs": ...}`` or ``{"error": message}``."""
     try:
-        return {"models": identify_models(case, needs), "error": None}
+        return {"designs": identify_models(case, needs), "error": None}
     except Exception as exc:  # recorded against the group's cases, never raised
-        return {"models": None, "error": _error_text(exc)}
+        return {"designs": None, "error": _error_text(exc)}
 
 
-def run_case(case: Case, models: dict | None, *, timeseries: bool = False) -> dict:
+def run_sweep_case(
+    case: Case, designs: dict[str, Design] | None, *, timeseries: bool = False
+) -> dict:
     """
-    Run one case and compute its KPIs; never raises for a failing case.
+    Run one case (:func:`hvaclab.bench.case.run_case`) as a store record; never raises for a
+    failing case.
 
     Parameters
     ----------
     case : Case
-    models : dict or None
-        Design results (:func:`identify_models`) if the controller needs them.
+    designs : dict or None
+        Design records by name (:func:`identify_models`) if the controller needs one.
     timeseries : bool
         Return the plant time series too.
 
@@ -194,22 +210,17 @@ def run_case(case: Case, models: dict | None, *, timeseries: bool = False) -> di
         "worker": _worker_name(), "timeseries": None,
     }  # fmt: skip
     try:
-        plant = plant_for(case)
-        config = case.controller_config()
-        controller = make_controller(case.controller, config, models or {})
-        provider = forecast_provider(case.forecast, plant.weather, seed=case.seed)
-        run = run_closed_loop(controller, plant, provider, seed=case.seed)
-        test = run.since(case.warmup_hours * SECONDS_PER_HOUR)  # the warm-up left out
-        ts = test.plant.timeseries
-        change = stored_heat_change(
-            ts.iloc[0], run.plant.final, plant.network, config.house.moisture_capacity
-        )
-        out["kpis"] = kpis(
-            ts, plant.dt, config.band, test.controller_log, heat_stored_change=change
-        ).to_dict()
+        scenario, plant = plant_for(case)
+        name = spec(case.controller).design
+        design = (designs or {}).get(name) if name is not None else None
+        # The forecast of the cached plant's weather (the scenario's, without building it).
+        provider = scenario.forecast.provider(plant.weather, seed=scenario.seed)
+        result = run_case(scenario, case.controller, settings=dict(case.controller_settings),
+                          plant=plant, design=design, provider=provider)  # fmt: skip
+        out["kpis"] = result.kpis.to_dict()
         out["status"] = "done"
         if timeseries:
-            out["timeseries"] = ts
+            out["timeseries"] = result.test_run.plant.timeseries
     except Exception as exc:  # a failing case is a result, not a crash
         out["error"] = _error_text(exc)
     out["wall_time_s"] = time.perf_counter() - start
@@ -225,10 +236,10 @@ def _run_batch(cases: list[Case], ident: dict | None, timeseries: bool) -> list[
     """One Dask task: run a few cases of one plant group."""
     if ident is not None and ident["error"] is not None:
         message = f"identification failed: {ident['error']}"
-        return [_failed(c, message) if c.models_needed else run_case(c, None,
+        return [_failed(c, message) if c.models_needed else run_sweep_case(c, None,
                 timeseries=timeseries) for c in cases]  # fmt: skip
-    models = ident["models"] if ident is not None else None
-    return [run_case(c, models, timeseries=timeseries) for c in cases]
+    designs = ident["designs"] if ident is not None else None
+    return [run_sweep_case(c, designs, timeseries=timeseries) for c in cases]
 
 
 # --- driver side -------------------------------------------------------------------------
@@ -358,8 +369,7 @@ def run_sweep(
         raise ConfigError(f"--workers {workers!r} must be a whole number >= 1")
     if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
         raise ConfigError(f"batch size {batch_size!r} must be a whole number >= 1")
-    if (isinstance(worker_timeout, bool) or not isinstance(worker_timeout, int | float)
-            or not math.isfinite(worker_timeout) or worker_timeout <= 0):  # fmt: skip
+    if not is_number(worker_timeout) or worker_timeout <= 0:
         raise ConfigError(f"--worker-timeout {worker_timeout!r} s must be a number > 0")
     if campaign.timeseries:
         try:

@@ -9,7 +9,8 @@ import math
 from pathlib import Path
 
 from hvaclab import io
-from hvaclab.bench.campaign import example_campaign, load_campaign
+from hvaclab.bench.campaign import load_campaign
+from hvaclab.bench.examples import example_campaign
 from hvaclab.bench.store import ResultStore
 from hvaclab.bench.sweep import (
     DEFAULT_OUT,
@@ -129,7 +130,7 @@ def sweep_command(
     workers : int, optional
         LocalCluster size (default: one per CPU).
     example : bool or str
-        Run a built-in campaign (:func:`~hvaclab.bench.campaign.example_campaign`): True or
+        Run a built-in campaign (:func:`~hvaclab.bench.examples.example_campaign`): True or
         ``"48h"`` the 48 h example, ``"season"`` the season example.
     limit : int, optional
         Run only the first ``limit`` cases of the campaign.
