@@ -60,6 +60,7 @@ from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import SOLAR_GRID, HouseParams, house_network, solar_gains
 from hvaclab.plant.plant import Plant, PlantState
 from hvaclab.sim import ClosedLoop, PerfectForecast
+from hvaclab.sim.forecast import boptest_solar_forecast, boptest_temperature_forecast
 from hvaclab.units import JOULES_PER_KWH, KELVIN, SECONDS_PER_HOUR, WATTS_PER_KW
 from hvaclab.weather import Weather, load_weather
 from hvaclab.weather.tirana_year import tirana_year
@@ -124,21 +125,6 @@ PRICE_ENERGY_MEAN = 0.0535
 #: Grid emission factor (AIB 2018, as in BOPTEST's heat-pump case). [kgCO2/kWh]
 EMISSION_FACTOR = 0.167
 
-#: BOPTEST's forecast error parameters (``forecast/forecast_uncertainty_params.json``; model in
-#: ``forecast/error_emulator.py`` and docs/design/source/forecasts.rst): temperature AR(1) with
-#: normal errors (F0, K0: mean and std of the first error [K]; F: autocorrelation; K: std [K];
-#: mu: drift [K]); solar AR(1) with Laplace errors (ag0, bg0: location and scale of the first
-#: [W/m2]; phi: autocorrelation; ag, bg: location and scale [W/m2]).
-TEMPERATURE_UNCERTAINTY = {
-    "low": {"F0": 0.0, "K0": 0.6, "F": 0.92, "K": 0.4, "mu": 0.0},
-    "medium": {"F0": 0.15, "K0": 1.2, "F": 0.93, "K": 0.6, "mu": 0.0},
-    "high": {"F0": -0.58, "K0": 1.5, "F": 0.95, "K": 0.7, "mu": -0.015},
-}
-SOLAR_UNCERTAINTY = {
-    "low": {"ag0": 4.44, "bg0": 57.42, "phi": 0.62, "ag": 1.86, "bg": 45.64},
-    "medium": {"ag0": 15.02, "bg0": 122.6, "phi": 0.63, "ag": 4.44, "bg": 91.97},
-    "high": {"ag0": 32.09, "bg0": 119.94, "phi": 0.67, "ag": 10.63, "bg": 87.44},
-}
 UNCERTAINTY_LEVELS = ("none", "low", "medium", "high")
 ELECTRICITY_PRICES = ("constant", "dynamic", "highly_dynamic")
 
@@ -614,24 +600,6 @@ def default_data() -> TestCaseData:
 # -- one test -----------------------------------------------------------------------------
 
 
-def _ar1(n: int, first: tuple[float, float], factor: float, step: tuple[float, float], draw):
-    """AR(1) errors: ``e_0 ~ draw(*first)``, ``e_i ~ draw(factor e_(i-1) + step[0], step[1])``."""
-    error = np.empty(n)
-    error[0] = draw(first[0], first[1])
-    for i in range(1, n):
-        error[i] = draw(factor * error[i - 1] + step[0], step[1])
-    return error
-
-
-def _mean_filter(values: np.ndarray) -> np.ndarray:
-    """Three-point mean, zeros (night) left as they are (BOPTEST's ``mean_filter``)."""
-    out = values.copy()
-    for i in range(1, values.size - 1):
-        if values[i] != 0.0:
-            out[i] = values[i - 1 : i + 2].mean()
-    return out
-
-
 @dataclass
 class _Window:
     """One plant of a test: steps ``base`` to ``base + steps`` of the test's 10 s clock."""
@@ -1070,24 +1038,9 @@ class ResidentialCoolingCase:
         seed = self.scenario["seed"]
         base = None if seed is None else int(seed + self._clock)
         if kind == "temperature":
-            q = TEMPERATURE_UNCERTAINTY[level]
-            rng = np.random.default_rng(base)
-            error = _ar1(n, (q["F0"], q["K0"]), q["F"], (q["mu"], q["K"]), rng.normal)
-            values = truth - error
+            values = boptest_temperature_forecast(truth, level, base)
         else:
-            q = SOLAR_UNCERTAINTY[level]
-            sunny = truth > 50.0
-            for attempt in range(200):  # redraw until the sunny hours stay in [0.2, 2] x truth
-                rng = np.random.default_rng(None if base is None else base + attempt * attempt)
-                error = _ar1(n, (q["ag0"], q["bg0"]), q["phi"], (q["ag"], q["bg"]),
-                             rng.laplace)  # fmt: skip
-                values = truth - error
-                inside = (values[sunny] <= 2.0 * truth[sunny]) & (
-                    values[sunny] >= 0.2 * truth[sunny]
-                )
-                if inside.all():
-                    break
-            values = np.clip(_mean_filter(values), 0.2 * truth, 2.0 * truth)
+            values = boptest_solar_forecast(truth, level, base)
         self._errors[kind] = (key, hours, values)
         return hours, values
 

@@ -1,10 +1,16 @@
 """
 Weather forecasts for controllers: perfect (the study), noisy (AR(1) errors of a given RMSE)
-and persistence.
+and persistence; and BOPTEST's forecast error emulator (AR(1) errors of its uncertainty
+scenarios), which the BOPTEST-compatible service serves.
 
 A forecast issued at time ``t`` gives the outdoor temperature and global irradiance at
 ``t + k * step`` for ``k = 0 .. horizon`` (``k = 0`` is now). Providers see the true weather;
 controllers see only what the provider hands them.
+
+Both error models are AR(1) along the lead time. :class:`NoisyForecast`'s is hvaclab's own
+(zero error now, one stationary RMSE); BOPTEST's (:func:`boptest_temperature_forecast`,
+:func:`boptest_solar_forecast`) has a random first error, a drift and, for the irradiance,
+Laplace errors, on hourly points, with the parameters BOPTEST fitted for its three levels.
 """
 
 from __future__ import annotations
@@ -127,6 +133,119 @@ class NoisyForecast(ForecastProvider):
         for k in range(1, horizon + 1):
             error[k] = phi * error[k - 1] + shocks[k - 1]
         return Forecast(time=time, step=step, temp_out=temp + error, ghi=ghi)
+
+
+#: BOPTEST's forecast error parameters (``forecast/forecast_uncertainty_params.json``; model in
+#: ``forecast/error_emulator.py`` and docs/design/source/forecasts.rst): temperature AR(1) with
+#: normal errors (F0, K0: mean and std of the first error [K]; F: autocorrelation; K: std [K];
+#: mu: drift [K]); solar AR(1) with Laplace errors (ag0, bg0: location and scale of the first
+#: [W/m2]; phi: autocorrelation; ag, bg: location and scale [W/m2]).
+TEMPERATURE_UNCERTAINTY = {
+    "low": {"F0": 0.0, "K0": 0.6, "F": 0.92, "K": 0.4, "mu": 0.0},
+    "medium": {"F0": 0.15, "K0": 1.2, "F": 0.93, "K": 0.6, "mu": 0.0},
+    "high": {"F0": -0.58, "K0": 1.5, "F": 0.95, "K": 0.7, "mu": -0.015},
+}
+SOLAR_UNCERTAINTY = {
+    "low": {"ag0": 4.44, "bg0": 57.42, "phi": 0.62, "ag": 1.86, "bg": 45.64},
+    "medium": {"ag0": 15.02, "bg0": 122.6, "phi": 0.63, "ag": 4.44, "bg": 91.97},
+    "high": {"ag0": 32.09, "bg0": 119.94, "phi": 0.67, "ag": 10.63, "bg": 87.44},
+}
+#: Redraws of a solar error path before its values are clipped instead (BOPTEST's). [-]
+SOLAR_REDRAWS = 200
+
+
+def ar1_errors(n: int, first: tuple[float, float], factor: float, step: tuple[float, float], draw):
+    """
+    AR(1) errors: ``e_0 ~ draw(*first)``, ``e_i ~ draw(factor e_(i-1) + step[0], step[1])``.
+
+    Parameters
+    ----------
+    n : int
+        Number of errors (points of the forecast). [-]
+    first : (float, float)
+        Location and scale of the first error (the unit of the forecast quantity).
+    factor : float
+        Autocorrelation. [-]
+    step : (float, float)
+        Drift added to the location, and the scale, of each later error.
+    draw : callable
+        ``draw(location, scale)``: one random number (a generator's ``normal``, ``laplace``).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    error = np.empty(n)
+    error[0] = draw(first[0], first[1])
+    for i in range(1, n):
+        error[i] = draw(factor * error[i - 1] + step[0], step[1])
+    return error
+
+
+def mean_filter(values: np.ndarray) -> np.ndarray:
+    """Three-point mean, zeros (night) left as they are (BOPTEST's ``mean_filter``)."""
+    out = values.copy()
+    for i in range(1, values.size - 1):
+        if values[i] != 0.0:
+            out[i] = values[i - 1 : i + 2].mean()
+    return out
+
+
+def boptest_temperature_forecast(truth: np.ndarray, level: str, seed: int | None) -> np.ndarray:
+    """
+    An outdoor temperature forecast under BOPTEST's ``temperature_uncertainty`` ``level``.
+
+    Parameters
+    ----------
+    truth : numpy.ndarray
+        The true temperature at hourly points from now (BOPTEST's model is hourly). [K]
+    level : str
+        ``low``, ``medium`` or ``high`` (:data:`TEMPERATURE_UNCERTAINTY`).
+    seed : int or None
+        Seed of the error path (None: a fresh random one).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``truth`` minus the errors. [K]
+    """
+    q = TEMPERATURE_UNCERTAINTY[level]
+    rng = np.random.default_rng(seed)
+    error = ar1_errors(truth.size, (q["F0"], q["K0"]), q["F"], (q["mu"], q["K"]), rng.normal)
+    return truth - error
+
+
+def boptest_solar_forecast(truth: np.ndarray, level: str, seed: int | None) -> np.ndarray:
+    """
+    A global irradiance forecast under BOPTEST's ``solar_uncertainty`` ``level``.
+
+    Parameters
+    ----------
+    truth : numpy.ndarray
+        The true irradiance at hourly points from now. [W/m2]
+    level : str
+        ``low``, ``medium`` or ``high`` (:data:`SOLAR_UNCERTAINTY`).
+    seed : int or None
+        Seed of the first error path; redraw ``i`` is seeded ``seed + i * i`` (None: fresh).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``truth`` minus Laplace AR(1) errors, redrawn until the sunny hours (above 50 W/m2)
+        stay within 0.2 to 2 times the truth (at most :data:`SOLAR_REDRAWS` draws), then
+        three-point mean filtered and clipped to that range, as BOPTEST's emulator. [W/m2]
+    """
+    q = SOLAR_UNCERTAINTY[level]
+    sunny = truth > 50.0
+    for attempt in range(SOLAR_REDRAWS):
+        rng = np.random.default_rng(None if seed is None else seed + attempt * attempt)
+        error = ar1_errors(truth.size, (q["ag0"], q["bg0"]), q["phi"], (q["ag"], q["bg"]),
+                           rng.laplace)  # fmt: skip
+        values = truth - error
+        inside = (values[sunny] <= 2.0 * truth[sunny]) & (values[sunny] >= 0.2 * truth[sunny])
+        if inside.all():
+            break
+    return np.clip(mean_filter(values), 0.2 * truth, 2.0 * truth)
 
 
 def forecast_provider(spec: str, weather, *, seed: int | None = 0) -> ForecastProvider:
