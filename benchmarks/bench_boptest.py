@@ -4,8 +4,8 @@ load test, for this tree and an earlier revision measured in the same run.
 
 Series: the test case in process (no HTTP), then the service on loopback (uvicorn in a
 thread of this process) through a kept-alive ``http.client`` connection (what
-:func:`hvaclab.interfaces.boptest.run` uses) and through ``httpx`` if installed; each with the
-override activated and with the embedded baseline (pi-hysteresis) acting. Each series has
+:func:`hvaclab.interfaces.boptest.client.run` uses) and through ``httpx`` if installed; each
+with the override activated and with the embedded baseline (pi-hysteresis) acting. Each series has
 ``N_CALLS`` timed advances on the study's 48 h (``time_period`` ``study_48h`` where the
 revision has it, else its whole 48 h weather: the same days), re-initialised untimed when the
 period ends. Then 20 concurrent clients x 100 advances: count of non-200 answers, wall time
@@ -57,9 +57,19 @@ def _start_case(case) -> None:
         case.initialize(0.0, 0.0)
 
 
-def in_process(active: bool) -> list[float]:
-    from hvaclab.interfaces.server import ResidentialCoolingCase
+def _service():
+    """The service's test case and server start: this tree's modules, or those of an earlier
+    revision (one ``hvaclab.interfaces.server`` module before the ``boptest`` package)."""
+    try:
+        from hvaclab.interfaces.boptest.case import ResidentialCoolingCase
+        from hvaclab.interfaces.boptest.serve import serve_in_thread
+    except ImportError:
+        from hvaclab.interfaces.server import ResidentialCoolingCase, serve_in_thread
+    return ResidentialCoolingCase, serve_in_thread
 
+
+def in_process(active: bool) -> list[float]:
+    ResidentialCoolingCase, _ = _service()
     case = ResidentialCoolingCase()
     _start_case(case)
     case.set_step({"step": STEP})
@@ -190,8 +200,7 @@ def load(url: str) -> dict:
 
 
 def measure() -> dict:
-    from hvaclab.interfaces.server import serve_in_thread
-
+    _, serve_in_thread = _service()
     rows = []
     for active in (True, False):
         label = "override" if active else "baseline"

@@ -219,7 +219,7 @@ def _pi_600():
 
 def test_the_service_the_gym_env_and_run_closed_loop_give_the_same_trajectory(short_plant):
     gym_env = pytest.importorskip("hvaclab.interfaces.gym")
-    from hvaclab.interfaces.server import ResidentialCoolingCase
+    from hvaclab.interfaces.boptest.case import ResidentialCoolingCase
 
     plant = short_plant
     step = 600.0
@@ -269,7 +269,7 @@ def test_the_service_the_gym_env_and_run_closed_loop_give_the_same_trajectory(sh
 def test_the_service_with_its_60_s_baseline_equals_run_closed_loop(short_plant):
     # The service's baseline samples every 60 s inside each 600 s advance (its chunking); an
     # override holds for the whole advance.
-    from hvaclab.interfaces.server import ResidentialCoolingCase
+    from hvaclab.interfaces.boptest.case import ResidentialCoolingCase
 
     plant, step = short_plant, 600.0
     n = round(plant.n_steps * plant.dt / step)

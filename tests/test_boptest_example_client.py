@@ -21,7 +21,8 @@ pytest.importorskip("fastapi")
 pytest.importorskip("uvicorn")
 requests = pytest.importorskip("requests")
 
-from hvaclab.interfaces.server import KPI_UNITS, default_data  # noqa: E402
+from hvaclab.interfaces.boptest.data import default_data  # noqa: E402
+from hvaclab.interfaces.boptest.kpis import KPI_UNITS  # noqa: E402
 
 AREA = 120.0  # floor area of the default house [m2]
 

@@ -31,25 +31,21 @@ from hvaclab.bench.benchmark import run_benchmark  # noqa: E402
 from hvaclab.bench.kpis import boptest_kpis  # noqa: E402
 from hvaclab.control import Controller, make, reference_id  # noqa: E402
 from hvaclab.errors import ConfigError  # noqa: E402
-from hvaclab.interfaces import KELVIN, boptest  # noqa: E402
-from hvaclab.interfaces.server import (  # noqa: E402
+from hvaclab.interfaces.boptest import client as adapter  # noqa: E402
+from hvaclab.interfaces.boptest.app import create_app  # noqa: E402
+from hvaclab.interfaces.boptest.case import ResidentialCoolingCase  # noqa: E402
+from hvaclab.interfaces.boptest.data import TEMPLATE_CACHE, TestCaseData, default_data  # noqa: E402
+from hvaclab.interfaces.boptest.kpis import KPI_UNITS  # noqa: E402
+from hvaclab.interfaces.boptest.points import INPUTS, MEASUREMENTS  # noqa: E402
+from hvaclab.interfaces.boptest.registry import CapacityError, TestRegistry  # noqa: E402
+from hvaclab.interfaces.boptest.scenario import (  # noqa: E402
     EMISSION_FACTOR,
-    INPUTS,
-    KPI_UNITS,
-    MEASUREMENTS,
     PRICE_CONSTANT,
     PRICE_DAY,
     PRICE_NIGHT,
-    TEMPLATE_CACHE,
-    CapacityError,
-    ResidentialCoolingCase,
-    TestCaseData,
-    TestRegistry,
-    create_app,
-    default_data,
-    serve,
-    serve_in_thread,
 )
+from hvaclab.interfaces.boptest.serve import serve, serve_in_thread  # noqa: E402
+from hvaclab.units import KELVIN  # noqa: E402
 
 AREA = 120.0  # floor area of the default house [m2]
 STATE = set(MEASUREMENTS) | set(INPUTS) | {"time"}  # BOPTEST's _get_full_current_state
@@ -462,7 +458,7 @@ def test_the_study_period_gives_the_benchmark_energy(client, study_reference):
 def test_client_adapter_matches_the_benchmark_on_the_study_period(url, study_reference):
     expected, run = study_reference
     # pi-hysteresis samples every 60 s in the benchmark; the adapter drives it at that step.
-    result = boptest.run(make(reference_id()), url, scenario={"time_period": "study_48h"},
+    result = adapter.run(make(reference_id()), url, scenario={"time_period": "study_48h"},
                          step=60.0)  # fmt: skip
     got = result.kpis
     assert set(got) == set(KPI_UNITS)
@@ -478,7 +474,7 @@ def test_client_adapter_matches_the_benchmark_on_the_study_period(url, study_ref
 
 def test_client_adapter_over_a_14_day_period_equals_the_in_process_test(url):
     scenario = {"time_period": "typical_cool_day", "electricity_price": "dynamic"}
-    result = boptest.run(make("on-off"), url, scenario=scenario, step=600.0)
+    result = adapter.run(make("on-off"), url, scenario=scenario, step=600.0)
     assert len(result.timeseries) == 14 * 144 + 1
     # The same controller driving an in-process test through the same calls.
     controller = make("on-off")
@@ -490,8 +486,8 @@ def test_client_adapter_over_a_14_day_period_equals_the_in_process_test(url):
             "interval": 600.0}  # fmt: skip
     commands = []
     while y:
-        obs = boptest._observation(y, boptest.PointMap(), commands[-1] if commands else 0.0)
-        fc = boptest._forecast(case.get_forecast(body)[1], boptest.PointMap(), obs["time"],
+        obs = adapter._observation(y, adapter.PointMap(), commands[-1] if commands else 0.0)
+        fc = adapter._forecast(case.get_forecast(body)[1], adapter.PointMap(), obs["time"],
                                600.0, controller.horizon)  # fmt: skip
         commands.append(float(controller.step(obs, fc)))
         y = case.advance({"oveSpeed_u": commands[-1], "oveSpeed_activate": 1})[1]
@@ -503,15 +499,15 @@ def test_client_adapter_over_a_14_day_period_equals_the_in_process_test(url):
 
 
 def test_adapter_errors_are_clear(url):
-    with pytest.raises(boptest.BoptestError, match="bestest_air"):
-        boptest.run(make("pi-hysteresis"), url, "bestest_air")
+    with pytest.raises(adapter.BoptestError, match="bestest_air"):
+        adapter.run(make("pi-hysteresis"), url, "bestest_air")
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]  # nobody listens here once the socket closes
-    with pytest.raises(boptest.BoptestError, match="cannot reach"):
-        boptest.run(make("pi-hysteresis"), f"http://127.0.0.1:{port}", timeout=2.0)
+    with pytest.raises(adapter.BoptestError, match="cannot reach"):
+        adapter.run(make("pi-hysteresis"), f"http://127.0.0.1:{port}", timeout=2.0)
     with pytest.raises(ConfigError, match="url"):
-        boptest.run(make("pi-hysteresis"), "ftp://example.org")
+        adapter.run(make("pi-hysteresis"), "ftp://example.org")
 
 
 # -- load ---------------------------------------------------------------------------------
@@ -599,11 +595,14 @@ class Block:
         if name.split(".")[0] in ("fastapi", "uvicorn", "gymnasium", "starlette"):
             raise ImportError(f"blocked {name}")
 sys.meta_path.insert(0, Block())
-import hvaclab, hvaclab.interfaces, hvaclab.interfaces.server, hvaclab.interfaces.boptest
+import importlib, pkgutil
+import hvaclab, hvaclab.interfaces, hvaclab.interfaces.boptest
+for module in pkgutil.iter_modules(hvaclab.interfaces.boptest.__path__):
+    importlib.import_module(f"hvaclab.interfaces.boptest.{module.name}")
 from hvaclab.errors import ConfigError
 out = []
 try:
-    hvaclab.interfaces.server.create_app()
+    hvaclab.interfaces.boptest.app.create_app()
 except ConfigError as exc:
     out.append(str(exc))
 try:
@@ -751,7 +750,7 @@ def test_passed_windows_are_released(daily_windows):
     gc.collect()
     alive = {id(p()) for p in plants if p() is not None}
     assert alive == {id(case.plant)}  # the current window's plant only
-    assert len(case._archive) == 5  # what results need of the passed ones
+    assert len(case._results.archive) == 5  # what results need of the passed ones
     assert len(daily_windows._templates) <= TEMPLATE_CACHE
 
 

@@ -80,7 +80,7 @@ def test_solar_is_thinned_by_the_sunshine_and_never_negative(year):
 
 def test_an_epw_year_serves_its_own_periods(shared_weather_dir):
     pytest.importorskip("fastapi")
-    from hvaclab.interfaces.server import TestCaseData
+    from hvaclab.interfaces.boptest.data import TestCaseData
 
     data = TestCaseData(str(shared_weather_dir / "chicago.epw"))
     assert data.weather.start.month == 1 and data.weather.start.hour == 0  # from 1 Jan 00:00

@@ -516,7 +516,8 @@ def serve(
 
     Prints its URL and "ready" once it accepts requests; Ctrl-C stops it (exit status 130).
     """
-    from hvaclab.interfaces.server import check_address, create_app, serve_in_thread
+    from hvaclab.interfaces.boptest.app import create_app
+    from hvaclab.interfaces.boptest.serve import check_address, serve_in_thread
 
     check_address(host, port)  # port 0 and bad addresses are errors here, as before
     level = "info" if logging.getLogger().isEnabledFor(logging.INFO) else "warning"

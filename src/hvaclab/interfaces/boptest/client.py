@@ -32,8 +32,8 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.errors import ConfigError, HvaclabError
-from hvaclab.interfaces import KELVIN
 from hvaclab.sim import Forecast
+from hvaclab.units import KELVIN
 
 
 class BoptestError(HvaclabError, ConnectionError):

@@ -1,0 +1,281 @@
+"""
+The scenarios of ``residential_cooling`` (``PUT /scenario``): its one tariff and emission
+table, the time periods found on the year's cooling load, and the validation of a scenario.
+
+Tariffs and emission factor: BOPTEST's documented residential data set of its
+``bestest_hydronic_heat_pump`` case (testcases/bestest_hydronic_heat_pump/doc/index.html):
+Engie "Easy Indexed" energy prices (June 2020) plus 0.20 EUR/kWh of network fees and taxes
+(Eurostat), and AIB's 2018 grid factor. Chosen so that cost_tot and emis_tot compare with
+BOPTEST's heat-pump case; Albania's own grid (mostly hydropower) would make emis_tot near 0.
+The forecast errors of the uncertainty scenarios are BOPTEST's emulator, in
+:mod:`hvaclab.sim.forecast`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from hvaclab.bench.benchmark import WARMUP_HOURS
+from hvaclab.errors import ConfigError
+from hvaclab.interfaces.boptest.bodies import check_fields
+from hvaclab.plant.house import HouseParams, house_network, solar_gains
+from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
+from hvaclab.weather import Weather
+
+#: ``constant``. [EUR/kWh]
+PRICE_CONSTANT = 0.2535
+#: ``dynamic``: day (07:00-22:00 local) and night rates. [EUR/kWh]
+PRICE_DAY, PRICE_NIGHT = 0.2666, 0.2383
+PRICE_DAY_HOURS = (7, 22)
+#: ``highly_dynamic``: the same fees plus a synthetic spot-like energy price (BOPTEST uses the
+#: BELPEX 2019 day-ahead prices, which are not bundled): mean 0.0535 EUR/kWh (the constant
+#: scenario's energy price), a fixed two-peak daily shape and a seeded day-to-day factor.
+PRICE_FEES = 0.20
+PRICE_ENERGY_MEAN = 0.0535
+#: Grid emission factor (AIB 2018, as in BOPTEST's heat-pump case). [kgCO2/kWh]
+EMISSION_FACTOR = 0.167
+
+#: The scenario's keys, in BOPTEST's order (``GET /scenario``).
+SCENARIO_KEYS = (
+    "electricity_price",
+    "time_period",
+    "temperature_uncertainty",
+    "solar_uncertainty",
+    "seed",
+)
+ELECTRICITY_PRICES = ("constant", "dynamic", "highly_dynamic")
+UNCERTAINTY_LEVELS = ("none", "low", "medium", "high")
+#: Longest forecast horizon under an uncertainty scenario (BOPTEST's ``testcase.py``). [s]
+UNCERTAIN_HORIZON_MAX = 48 * 3600.0
+
+#: A scenario period: 14 days after a 7-day warm-up (BOPTEST's time periods). [s]
+PERIOD_LENGTH = 14 * SECONDS_PER_DAY
+PERIOD_WARMUP = 7 * SECONDS_PER_DAY
+#: BOPTEST chooses period centres between day 14 and day 358 (``data/find_days.py``). [day]
+PERIOD_CENTRE_FIRST, PERIOD_CENTRE_LAST = 14, 358
+#: Indoor temperature at which the cooling load that chooses the periods is evaluated (the
+#: study's set-point, REFERENCE section 1). [°C]
+LOAD_TEMP_IN = 26.0
+
+
+@dataclass(frozen=True)
+class Period:
+    """A scenario time period (``PUT /scenario {"time_period": name}``)."""
+
+    name: str
+    """``study_48h``, ``peak_cool_day``, ``typical_cool_day`` or ``full_period``."""
+    start: float
+    """Start of the test (KPIs count from here). [s]"""
+    end: float
+    """End of the test. [s]"""
+    warmup: float
+    """Warm-up before ``start``, run by the baseline. [s]"""
+    description: str
+    """How it was chosen."""
+
+
+def hourly_prices(weather: Weather, duration: float) -> dict[str, np.ndarray]:
+    """
+    The hourly rates of each ``electricity_price`` scenario from time 0.
+
+    Parameters
+    ----------
+    weather : Weather
+        The year (its local time of day sets the day and night rates).
+    duration : float
+        Length of the data from its first stamp. [s]
+
+    Returns
+    -------
+    dict
+        Scenario name -> rates, one an hour from time 0 and one past the end. [EUR/kWh]
+    """
+    n = math.ceil(duration / SECONDS_PER_HOUR) + 1
+    hours = weather.times(np.arange(n) * SECONDS_PER_HOUR + 1.0).hour.to_numpy()
+    day = (hours >= PRICE_DAY_HOURS[0]) & (hours < PRICE_DAY_HOURS[1])
+    # A two-peak daily shape (morning 08-10 h, evening 18-21 h, night trough), mean 0.
+    shape = np.array(
+        [-0.45, -0.5, -0.55, -0.55, -0.5, -0.35, -0.05, 0.3, 0.45, 0.35, 0.15, 0.05,
+         -0.05, -0.1, -0.1, -0.05, 0.1, 0.35, 0.6, 0.65, 0.5, 0.25, -0.05, -0.3]
+    )  # fmt: skip
+    shape = shape - shape.mean()
+    days = np.arange(n) // 24
+    factor = np.random.default_rng(2019).lognormal(0.0, 0.25, int(days[-1]) + 1)
+    factor = factor / factor.mean()
+    energy = PRICE_ENERGY_MEAN * factor[days] * (1.0 + shape[hours])
+    return {
+        "constant": np.full(n, PRICE_CONSTANT),
+        "dynamic": np.where(day, PRICE_DAY, PRICE_NIGHT),
+        "highly_dynamic": PRICE_FEES + np.maximum(energy, 0.0),
+    }
+
+
+def cooling_load(house: HouseParams, weather: Weather, stamps: np.ndarray) -> np.ndarray:
+    """
+    The quasi-steady sensible cooling load at :data:`LOAD_TEMP_IN` at each stamp: envelope
+    conductance times the outdoor-indoor difference, plus solar and internal gains. [W]
+
+    Parameters
+    ----------
+    house : HouseParams
+    weather : Weather
+    stamps : numpy.ndarray
+        The weather's stamps from its first. [s]
+    """
+    sample = weather.sample(stamps)
+    gains = solar_gains(house, weather, stamps)
+    ua = house_network(house).ua
+    internal = house.internal_gains * house.floor_area
+    load = ua * (sample["temp_out"] - LOAD_TEMP_IN) + internal
+    return np.maximum(load + gains["solar_windows"] + gains["solar_opaque"], 0.0)
+
+
+def find_periods(
+    weather: Weather, stamps: np.ndarray, duration: float, load: Callable[[], np.ndarray]
+) -> dict[str, Period]:
+    """
+    The scenario time periods of a year of weather (see :class:`~.data.TestCaseData`).
+
+    Parameters
+    ----------
+    weather : Weather
+        The year (``study_48h`` needs one that starts on 1 January).
+    stamps : numpy.ndarray
+        Its stamps from the first. [s]
+    duration : float
+        Its length. [s]
+    load : callable
+        The cooling load at the stamps (:func:`cooling_load`) [W], called for a full year only.
+
+    Returns
+    -------
+    dict
+        Period name -> :class:`Period`.
+    """
+    periods: dict[str, Period] = {}
+    start = weather.start
+    july15 = start.replace(month=7, day=15, hour=0, minute=0) if start.month == 1 else None
+    if july15 is not None:
+        t = (july15 - start).total_seconds()
+        warmup = WARMUP_HOURS * SECONDS_PER_HOUR
+        if t - warmup >= 0.0 and t + 2 * SECONDS_PER_DAY <= duration:
+            periods["study_48h"] = Period(
+                "study_48h", t, t + 2 * SECONDS_PER_DAY, warmup,
+                "the study's 15-16 July (48 h) after the benchmark's 24 h warm-up",
+            )  # fmt: skip
+    if duration >= 365 * SECONDS_PER_DAY - 1.0:
+        loads = load()
+        day = np.floor(stamps / SECONDS_PER_DAY + 1e-9).astype(int)
+        n_days = int(day.max())
+        daily = np.zeros(n_days + 1)
+        np.maximum.at(daily, day, loads)
+        daily = daily[:n_days]
+        centres = np.arange(n_days)
+        ok = (centres >= PERIOD_CENTRE_FIRST) & (centres <= PERIOD_CENTRE_LAST)
+        if daily[ok].max() > 1.0:
+            peak = int(np.flatnonzero(ok)[np.argmax(daily[ok])])
+            median = float(np.median(daily[daily > 1.0]))
+            below = ok & (daily <= median)
+            typical = int(np.flatnonzero(below)[np.argmax(daily[below])])
+            for name, centre, how in (
+                ("peak_cool_day", peak, "the year's highest 15-minute cooling load"),
+                ("typical_cool_day", typical,
+                 "the daily highest 15-minute cooling load closest below the median"),
+            ):  # fmt: skip
+                t0 = centre * SECONDS_PER_DAY - 7 * SECONDS_PER_DAY
+                periods[name] = Period(
+                    name, t0, t0 + PERIOD_LENGTH, PERIOD_WARMUP,
+                    f"14 days centred on day {centre} ({how}), 7-day warm-up",
+                )  # fmt: skip
+    periods["full_period"] = Period(
+        "full_period", 0.0, duration, 0.0,
+        "the whole weather data from time 0, without a warm-up (nothing precedes time 0)",
+    )  # fmt: skip
+    return periods
+
+
+def default_scenario() -> dict:
+    """A new test's scenario: the constant price, no period, no uncertainty, no seed."""
+    scenario: dict = dict.fromkeys(SCENARIO_KEYS)
+    scenario["electricity_price"] = "constant"
+    return scenario
+
+
+@dataclass(frozen=True)
+class ScenarioChange:
+    """A validated ``PUT /scenario`` body (:func:`read_scenario`)."""
+
+    price: str | None
+    """The ``electricity_price`` sent (None: left as it is)."""
+    period: str | None
+    """The ``time_period`` sent (None: none; the test is not re-initialised)."""
+    levels: dict[str, str | None]
+    """``temperature_uncertainty`` and ``solar_uncertainty`` (None: no uncertainty)."""
+    seed: int | None
+    """The seed (None: none)."""
+
+    def apply(self, scenario: dict) -> dict:
+        """
+        Set the change into ``scenario`` (as BOPTEST: an uncertainty or seed left out is
+        reset to none) and return the payload: every key, the value set by this change or
+        null (the caller sets ``time_period`` to the period's initial state).
+        """
+        payload: dict = dict.fromkeys(SCENARIO_KEYS)
+        if self.price:
+            scenario["electricity_price"] = payload["electricity_price"] = self.price
+        for name, level in self.levels.items():
+            scenario[name] = payload[name] = level
+        scenario["seed"] = payload["seed"] = self.seed
+        if self.period:
+            scenario["time_period"] = self.period
+        return payload
+
+
+def read_scenario(body: dict, periods) -> ScenarioChange:
+    """
+    Validate a ``PUT /scenario`` body, as BOPTEST's ``set_scenario``: every key optional.
+
+    Parameters
+    ----------
+    body : dict
+        Keys of :data:`SCENARIO_KEYS` only.
+    periods : collection of str
+        The test case's period names.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown key or value (BOPTEST's wording).
+    """
+    check_fields(body, SCENARIO_KEYS, "scenario")
+    price = body.get("electricity_price")
+    if price and price not in ELECTRICITY_PRICES:
+        raise ConfigError(
+            f"Scenario parameter electricity_price is {price!r}, but should be 'constant', "
+            "'dynamic', or 'highly_dynamic'."
+        )
+    period = body.get("time_period")
+    if period and period not in periods:
+        raise ConfigError(
+            f"Scenario parameter time_period is {period!r}, but should be one of the "
+            f"following: {list(periods)}."
+        )
+    levels = {}
+    for name in ("temperature_uncertainty", "solar_uncertainty"):
+        level = body.get(name)
+        if level and level not in UNCERTAINTY_LEVELS:
+            raise ConfigError(
+                f"Scenario parameter {name} is {level!r}, but should be 'none', 'low', "
+                "'medium', or 'high'."
+            )
+        levels[name] = None if not level or level == "none" else level
+    seed = body.get("seed")
+    if seed and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise ConfigError(
+            f"Scenario parameter seed is {seed!r}, but should be a non-negative integer."
+        )
+    return ScenarioChange(price or None, period or None, levels, seed or None)
