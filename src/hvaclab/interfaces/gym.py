@@ -42,7 +42,6 @@ import numpy as np
 from hvaclab.bench.kpis import step_kpis
 from hvaclab.comfort import ComfortBand, default_band
 from hvaclab.errors import CommandError, ConfigError
-from hvaclab.interfaces import ELECTRICITY_PRICE
 from hvaclab.plant.plant import Plant, PlantState
 from hvaclab.sim import ClosedLoop
 from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
@@ -58,6 +57,10 @@ except ImportError:  # pragma: no cover - exercised only without the extra
 
 #: The registered id.
 ENV_ID = "hvaclab/ResidentialCooling-v0"
+#: Default electricity price of the reward: a weight of the energy term, illustrative (a
+#: typical European residential tariff); the BOPTEST service's tariffs are
+#: :mod:`hvaclab.interfaces.boptest.scenario`'s. [€/kWh]
+DEFAULT_PRICE = 0.25
 #: Bounds of the temperatures in the observation (values are clipped into them). [°C]
 TEMP_LOW, TEMP_HIGH = -50.0, 80.0
 
@@ -105,7 +108,7 @@ class ResidentialCoolingEnv(gymnasium.Env):
         control_step: float = 600.0,
         forecast_hours: float = 6.0,
         forecast_step: float = 3600.0,
-        price: float = ELECTRICITY_PRICE,
+        price: float = DEFAULT_PRICE,
         comfort_weight: float = 1.0,
         band: ComfortBand | None = None,
         temp_in_init: float | tuple[float, float] = (25.0, 28.0),
