@@ -21,7 +21,8 @@ pytest.importorskip("fastapi")
 pytest.importorskip("uvicorn")
 requests = pytest.importorskip("requests")
 
-from hvaclab.interfaces.server import KPI_UNITS, default_data  # noqa: E402
+from hvaclab.interfaces.boptest.data import default_data  # noqa: E402
+from hvaclab.interfaces.boptest.kpis import KPI_UNITS  # noqa: E402
 
 AREA = 120.0  # floor area of the default house [m2]
 
@@ -121,7 +122,7 @@ def control_test(url, scenario=None, start_time=0.0, warmup_period=0.0, length=8
 
 
 def test_example_client_on_the_study_period(url):
-    from hvaclab.bench.benchmark import run_benchmark
+    from hvaclab import Scenario, run_case
     from hvaclab.control import reference_id
 
     out = control_test(url, scenario={"time_period": "study_48h"}, step=600.0)
@@ -138,9 +139,8 @@ def test_example_client_on_the_study_period(url):
     assert len(results["time"]) == 48 * 120 + 1 and len(results["reaTZon_y"]) == 48 * 120 + 1
     # The benchmark's energy for the reference controller on the same weather and warm-up.
     year = default_data().weather
-    bench = run_benchmark(weather=year.select("07-15", 48), controllers=[reference_id()],
-                          warmup_hours=24.0, warmup_source=year)  # fmt: skip
-    energy = bench.kpis[reference_id()].energy_elec
+    scenario = Scenario(year.select("07-15", 48), warmup_hours=24.0, warmup_source=year)
+    energy = run_case(scenario, reference_id()).kpis.energy_elec
     assert out["kpi"]["ener_tot"] * AREA == pytest.approx(energy, rel=1e-9)
 
 

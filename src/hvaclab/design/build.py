@@ -13,7 +13,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Protocol
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.control.base import Controller
@@ -21,6 +21,7 @@ from hvaclab.control.registry import check_settings, make, spec
 from hvaclab.design.records import Design, design
 from hvaclab.errors import ConfigError
 from hvaclab.plant.fingerprint import plant_fingerprint
+from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.plant import Plant
 
 __all__ = ["DESIGN_CACHE_SIZE", "build", "cached_design", "clear_design_cache"]
@@ -28,6 +29,13 @@ __all__ = ["DESIGN_CACHE_SIZE", "build", "cached_design", "clear_design_cache"]
 #: Designs kept per process (least recently used dropped first): a sweep's worker meets a
 #: few plants at a time, a benchmark one.
 DESIGN_CACHE_SIZE = 16
+
+class HasUnit(Protocol):
+    """What a model-free controller reads of its plant: the unit (e.g. a BOPTEST test case's
+    data, which serves many plants)."""
+
+    heat_pump: HeatPumpParams
+
 
 _CACHE: OrderedDict[tuple[str, str], Design] = OrderedDict()
 _LOCK = threading.Lock()
@@ -79,7 +87,7 @@ def clear_design_cache() -> None:
 
 def build(
     controller_id: str,
-    plant: Plant,
+    plant: Plant | HasUnit,
     settings: Mapping[str, Any] | None = None,
     *,
     band: ComfortBand | None = None,
@@ -94,7 +102,8 @@ def build(
         A registered id (:func:`hvaclab.control.registered`).
     plant : Plant
         The plant the controller will run on: its design is made on it (or found in the
-        cache), and its unit's smallest running command is the controller's.
+        cache), and its unit's smallest running command is the controller's. A model-free
+        controller reads only the unit: anything with a ``heat_pump`` serves.
     settings : mapping, optional
         The controller's own settings (``spec.settings``).
     band : ComfortBand, optional
@@ -123,6 +132,11 @@ def build(
             raise ConfigError(
                 f"controller {controller_id!r} is built from hvaclab.design.{s.design}; "
                 f"got a {design.name} design"
+            )
+        if design is None and not isinstance(plant, Plant):
+            raise ConfigError(
+                f"controller {controller_id!r} is designed on the plant it will run on; "
+                f"got a {type(plant).__name__}, not a Plant"
             )
         used = design if design is not None else cached_design(s.design, plant)
     elif design is not None:

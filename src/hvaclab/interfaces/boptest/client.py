@@ -32,8 +32,9 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.errors import ConfigError, HvaclabError
-from hvaclab.interfaces import KELVIN
+from hvaclab.observation import Observation
 from hvaclab.sim import Forecast
+from hvaclab.units import KELVIN
 
 
 class BoptestError(HvaclabError, ConnectionError):
@@ -175,7 +176,7 @@ def _value(y: dict, name: str | None, default: float) -> float:
     return float(value)
 
 
-def _observation(y: dict, points: PointMap, last_command: float) -> dict:
+def _observation(y: dict, points: PointMap, last_command: float) -> Observation:
     """hvaclab's observation from BOPTEST measurements (K -> °C)."""
     for name in (points.temp_in, points.temp_out):
         if name not in y:
@@ -184,16 +185,16 @@ def _observation(y: dict, points: PointMap, last_command: float) -> dict:
                 f"case's names (it sent {', '.join(sorted(y))})"
             )
     speed = _value(y, points.speed, last_command)
-    return {
-        "time": _value(y, "time", 0.0),
-        "temp_in": _value(y, points.temp_in, 0.0) - KELVIN,
-        "hum_ratio_in": _value(y, points.hum_ratio_in, 0.010),
-        "temp_out": _value(y, points.temp_out, 0.0) - KELVIN,
-        "power_elec": _value(y, points.power_elec, 0.0),
-        "speed": speed,
-        "running": bool(_value(y, points.running, 1.0 if last_command > 0.0 else 0.0) > 0.5),
-        "command": _value(y, points.command, last_command),
-    }
+    return Observation(
+        time=_value(y, "time", 0.0),
+        temp_in=_value(y, points.temp_in, 0.0) - KELVIN,
+        hum_ratio_in=_value(y, points.hum_ratio_in, 0.010),
+        temp_out=_value(y, points.temp_out, 0.0) - KELVIN,
+        power_elec=_value(y, points.power_elec, 0.0),
+        speed=speed,
+        running=bool(_value(y, points.running, 1.0 if last_command > 0.0 else 0.0) > 0.5),
+        command=_value(y, points.command, last_command),
+    )
 
 
 def _forecast(payload, points: PointMap, time_now: float, step: float, horizon: int):
