@@ -51,6 +51,7 @@ class Controller(Protocol):
 
     def reset(self, *, seed: int | None = None) -> None:
         """Forget all internal state (called before each run)."""
+        return None  # a default, not an abstract member
 
     def step(self, observation: Observation, forecast: Forecast) -> float:
         """The command for the next sampling period. [-]"""

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from typing import Any
 
 import numpy as np
 
 from hvaclab.control.base import Controller, default_command_min, is_feasible_command
+from hvaclab.observation import Observation
 from hvaclab.units import SECONDS_PER_DAY
 from hvaclab.weather.forecast import Forecast
 
@@ -30,7 +30,7 @@ N_STEPS = 300
 
 def synthetic_episode(
     controller: Controller, n_steps: int = N_STEPS, seed: int = 0
-) -> Iterator[tuple[dict[str, Any], Forecast]]:
+) -> Iterator[tuple[Observation, Forecast]]:
     """
     Observations and forecasts of a synthetic episode on the controller's own clock.
 
@@ -45,16 +45,16 @@ def synthetic_episode(
     temp_in = 25.5 + 2.5 * np.sin(2 * np.pi * times[:n_steps] / 7200.0)
     temp_in = temp_in + rng.normal(0.0, 0.2, n_steps)
     for k in range(n_steps):
-        observation = {
-            "time": float(times[k]),
-            "temp_in": float(temp_in[k]),
-            "hum_ratio_in": 0.010,
-            "temp_out": float(temp_out[k]),
-            "power_elec": 500.0,
-            "speed": 0.5,
-            "running": True,
-            "command": 0.5,
-        }
+        observation = Observation(
+            time=float(times[k]),
+            temp_in=float(temp_in[k]),
+            hum_ratio_in=0.010,
+            temp_out=float(temp_out[k]),
+            power_elec=500.0,
+            speed=0.5,
+            running=True,
+            command=0.5,
+        )
         forecast = Forecast(
             time=float(times[k]),
             step=dt,

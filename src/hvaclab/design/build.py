@@ -30,6 +30,7 @@ __all__ = ["DESIGN_CACHE_SIZE", "build", "cached_design", "clear_design_cache"]
 #: few plants at a time, a benchmark one.
 DESIGN_CACHE_SIZE = 16
 
+
 class HasUnit(Protocol):
     """What a model-free controller reads of its plant: the unit (e.g. a BOPTEST test case's
     data, which serves many plants)."""
@@ -133,12 +134,15 @@ def build(
                 f"controller {controller_id!r} is built from hvaclab.design.{s.design}; "
                 f"got a {design.name} design"
             )
-        if design is None and not isinstance(plant, Plant):
+        if design is not None:
+            used = design
+        elif isinstance(plant, Plant):
+            used = cached_design(s.design, plant)
+        else:
             raise ConfigError(
                 f"controller {controller_id!r} is designed on the plant it will run on; "
                 f"got a {type(plant).__name__}, not a Plant"
             )
-        used = design if design is not None else cached_design(s.design, plant)
     elif design is not None:
         raise ConfigError(f"controller {controller_id!r} is model-free; it takes no design")
     controller = make(

@@ -34,6 +34,7 @@ from hvaclab.design import build
 from hvaclab.errors import ConfigError
 from hvaclab.hardware.faults import Faults, in_window
 from hvaclab.hardware.registers import TYPES, Register, RegisterMap, load_map
+from hvaclab.observation import Observation
 from hvaclab.plant.plant import Plant
 from hvaclab.psychro import rel_hum
 from hvaclab.sim import ClosedLoop
@@ -200,7 +201,7 @@ class Emulator:
         while len(self._history) > 1 and self._history[1][0] <= keep:
             self._history.popleft()
 
-    def _measure(self, obs: dict) -> dict[str, float]:
+    def _measure(self, obs: Observation) -> dict[str, float]:
         """The sensors' readings of an observation (noise and quantisation applied)."""
         temp_in = float(obs["temp_in"])
         values = {

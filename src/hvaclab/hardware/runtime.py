@@ -142,7 +142,7 @@ class Excitation(Controller):
         self.levels = excitation(signal, n, self.sample_time, seed=seed, command_min=command_min)
         self._k = 0
 
-    def step(self, observation: dict[str, Any], forecast) -> float:
+    def step(self, observation: Observation, forecast) -> float:
         """The level of the sample that starts at the observation's time."""
         k = math.floor(float(observation["time"]) / self.sample_time + 1e-9)
         self._k = min(max(k, 0), len(self.levels) - 1)
@@ -208,11 +208,12 @@ def build_controllers(
     controllers: dict[str, Controller] = {}
     for cid in ids:
         name = spec(cid).design
-        given = None
-        if name is not None and name not in designs and model is not None:
-            if name == "mpc_model":
+        given: Design | None = None
+        if name is not None:
+            given = designs.get(name)
+            if given is None and model is not None and name == "mpc_model":
                 given = model_file_design(model, cid)
-        controllers[cid], used = build(cid, plant, band=band, design=designs.get(name, given))
+        controllers[cid], used = build(cid, plant, band=band, design=given)
         if used is not None:
             designs[used.name] = used
     return controllers, designs

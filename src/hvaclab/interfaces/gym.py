@@ -42,6 +42,7 @@ import numpy as np
 from hvaclab.bench.kpis import step_kpis
 from hvaclab.comfort import ComfortBand
 from hvaclab.errors import CommandError, ConfigError
+from hvaclab.observation import Observation
 from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop
 from hvaclab.sim.scenario import Scenario
@@ -183,7 +184,7 @@ class ResidentialCoolingEnv(gymnasium.Env):
         self.observation_space = spaces.Box(low_obs, high_obs, dtype=np.float32)
         self.action_space = spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
         self._low_obs, self._high_obs = low_obs, high_obs
-        self._plant_obs: dict | None = None
+        self._plant_obs: Observation | None = None
 
     # -- the Gymnasium protocol -----------------------------------------------------------
 
@@ -249,7 +250,9 @@ class ResidentialCoolingEnv(gymnasium.Env):
     # -- helpers --------------------------------------------------------------------------
 
     def _observation(self) -> np.ndarray:
-        o = self._plant_obs or {}
+        o = self._plant_obs
+        if o is None:
+            raise CommandError("call reset() before step()")
         t = self.plant.time
         phase = 2.0 * math.pi * ((self._tod_start + t) % SECONDS_PER_DAY) / SECONDS_PER_DAY
         values = np.empty(4 + self.n_forecast, dtype=np.float64)
@@ -264,7 +267,9 @@ class ResidentialCoolingEnv(gymnasium.Env):
         return np.clip(values, self._low_obs, self._high_obs).astype(np.float32)
 
     def _info(self, energy: float, discomfort: float, power: float) -> dict:
-        o = self._plant_obs or {}
+        o = self._plant_obs
+        if o is None:
+            raise CommandError("call reset() before step()")
         return {
             "time": float(self.plant.time),
             "temp_in": float(o["temp_in"]),
