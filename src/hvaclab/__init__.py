@@ -43,7 +43,7 @@ _PUBLIC = {
     "Plant": "hvaclab.plant.plant",
     "Scenario": "hvaclab.sim.scenario",
     "Weather": "hvaclab.weather.core",
-    "build": "hvaclab.design.build",
+    "build": "hvaclab.design.builder",
     "comfort_definition": "hvaclab.comfort",
     "load_weather": "hvaclab.weather",
     "make": "hvaclab.control.registry",

@@ -25,7 +25,7 @@ from hvaclab.comfort import ComfortBand
 from hvaclab.control import reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
 from hvaclab.design import Design, cached_design, identification, plant_fingerprint
-from hvaclab.design.build import remember
+from hvaclab.design.builder import remember
 from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult

@@ -17,15 +17,11 @@ import dataclasses
 
 import scipy.optimize
 
-from hvaclab.bench.kpis import kpis
-from hvaclab.control import make, reference_id
+from hvaclab.bench.case import run_case
+from hvaclab.control import reference_id
 from hvaclab.plant.house import HouseParams, scaled_load
-from hvaclab.plant.plant import Plant
-from hvaclab.sim import run_closed_loop
-from hvaclab.sim.scenario import WARMUP_HOURS
-from hvaclab.units import SECONDS_PER_HOUR
+from hvaclab.sim.scenario import WARMUP_HOURS, Scenario
 from hvaclab.weather import Weather, tirana_2023_07
-from hvaclab.weather.core import with_warmup
 
 #: The study's mean cooling of PI + hysteresis over its 48 h (Table 4). [kW]
 STUDY_MEAN_COOLING = 0.9117
@@ -37,11 +33,9 @@ def mean_cooling(scale: float, weather: Weather | None = None) -> float:
     ``scale``, over the period after the benchmark's warm-up. [kW]
     """
     window = weather if weather is not None else tirana_2023_07()
-    extended, _ = with_warmup(window, WARMUP_HOURS, window)
     house = dataclasses.replace(HouseParams(), **scaled_load(scale))
-    plant = Plant(house, weather=extended)
-    run = run_closed_loop(make(reference_id()), plant).since(WARMUP_HOURS * SECONDS_PER_HOUR)
-    return kpis(run.plant.timeseries, plant.dt).power_cool_mean
+    scenario = Scenario(window, house=house, warmup_hours=WARMUP_HOURS, warmup_source=window)
+    return run_case(scenario, reference_id()).kpis.power_cool_mean
 
 
 def calibrate(target: float = STUDY_MEAN_COOLING, weather: Weather | None = None) -> float:

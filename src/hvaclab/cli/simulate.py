@@ -123,6 +123,7 @@ def simulate(
             settings = {controller: case.settings}
             closed = case.test_run
             result, summary, frame = closed.plant, closed.summary(), closed.timeseries
+            whole = case.run.plant  # the balances close over the whole run, warm-up included
             k = case.kpis
             summary["kpis"] = k.to_dict()
             summary["kpi_units"] = dict(KPI_UNITS)
@@ -139,11 +140,12 @@ def simulate(
         else:
             commands = io.hold_profile(*profile, plant.n_steps, plant.dt) if profile else speed
             result = plant.run(commands)
+            whole = result
             summary, frame = result.summary(), result.timeseries
             command_info = {"profile": str(speed_profile)} if profile else {"constant": speed}
         compute = time.perf_counter() - t0
 
-        summary["energy_balance"] = result.energy_balance()
+        summary["energy_balance"] = whole.energy_balance()
         summary["hvaclab_version"] = __version__
         summary["command"] = command_info
         summary["warnings"] = [warning] if warning else []

@@ -24,7 +24,7 @@ the controller from it with the unit's smallest running command, and returns bot
 from __future__ import annotations
 
 from hvaclab.control.economic import EconomicModels
-from hvaclab.design.build import build, cached_design, clear_design_cache
+from hvaclab.design.builder import build, cached_design, clear_design_cache
 from hvaclab.design.experiments import identification, run_excitation
 from hvaclab.design.models import ECONOMIC_INPUTS, N_EXPERIMENTS, economic_models, mpc_model
 from hvaclab.design.pi import PIGains, fit_fopdt, simc_pi, step_response, tune_pi
