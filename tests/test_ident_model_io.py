@@ -9,8 +9,8 @@ import pytest
 
 from hvaclab.errors import ConfigError, InputFileError, ModelFileError
 from hvaclab.ident.arx import ArxModel
-from hvaclab.ident.model_io import SCHEMA_VERSION, load_model, save_model
 from hvaclab.ident.statespace import stack_models
+from hvaclab.model.files import SCHEMA_VERSION, load_model, save_model
 
 META = {
     "fit_test_pct": {"temp_in": 93.25, "power_elec": 90.5},

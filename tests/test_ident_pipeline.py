@@ -11,9 +11,9 @@ import pytest
 from hvaclab import design
 from hvaclab.cli import EXIT_BAD_INPUT, main
 from hvaclab.errors import ConfigError
-from hvaclab.ident import load_model
 from hvaclab.ident.excitation import OUTPUTS, excitation
 from hvaclab.ident.pipeline import identify
+from hvaclab.model.files import load_model
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.plant import Plant
 

@@ -17,7 +17,7 @@ from hvaclab.control.base import Controller
 from hvaclab.control.classical import GradientShutdown
 from hvaclab.control.mpc import COMPILED, MPC, MpcSettings
 from hvaclab.errors import ConfigError, ModelFileError
-from hvaclab.ident.statespace import StateSpaceModel
+from hvaclab.model.statespace import StateSpaceModel
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import Forecast, run_closed_loop
 

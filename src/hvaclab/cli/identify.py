@@ -44,9 +44,10 @@ def identify(
     from hvaclab import io
     from hvaclab.design import identification, plant_fingerprint
     from hvaclab.errors import ConfigError
-    from hvaclab.ident import save_model, summary_table
+    from hvaclab.ident import summary_table
     from hvaclab.ident.excitation import SIGNALS
     from hvaclab.ident.search import ESTIMATORS
+    from hvaclab.model.files import save_model
     from hvaclab.plant.plant import Plant
     from hvaclab.report.figures import (
         plot_identification_data,

@@ -70,7 +70,7 @@ class IdentificationResult:
         return pd.DataFrame(columns, index=self.data.index[self.n_train :])
 
     def meta(self) -> dict:
-        """What :func:`~hvaclab.ident.model_io.save_model` stores besides the matrices."""
+        """What :func:`~hvaclab.model.files.save_model` stores besides the matrices."""
         t = self.data.index.to_numpy()
         return {
             "fit_test_pct": self.fit_test_pct,

@@ -44,16 +44,10 @@ from hvaclab.model.statespace import StateSpaceModel
 from hvaclab.units import COLUMN_UNITS
 
 __all__ = [
-    "GLOSSARY_UNITS",
-    "StateSpaceModel",
     "arx_to_statespace",
     "initial_state",
     "stack_models",
 ]
-
-#: Units of the glossary's names (an alias of :data:`hvaclab.units.COLUMN_UNITS`).
-GLOSSARY_UNITS = COLUMN_UNITS
-
 
 def _beta(model: ArxModel, n: int) -> np.ndarray:
     """beta[j, i] = coefficient of q^-i in input j's polynomial, i = 0..n."""
@@ -146,7 +140,8 @@ def stack_models(
     input_names : sequence of str, default ("speed", "temp_out")
         Name of each ARX input column.
     units : mapping of str to str, optional
-        Unit per input or output name; names not given take :data:`GLOSSARY_UNITS`, else ``""``.
+        Unit per input or output name; names not given take
+        :data:`hvaclab.units.COLUMN_UNITS`, else ``""``.
 
     Returns
     -------
@@ -169,7 +164,7 @@ def stack_models(
     names = tuple(input_names)
     if len(names) != n_in:
         raise ConfigError(f"input_names {names} must name all {n_in} ARX input columns")
-    lookup = {**GLOSSARY_UNITS, **(units or {})}
+    lookup = {**COLUMN_UNITS, **(units or {})}
     A = scipy.linalg.block_diag(*(b[0] for b in blocks.values()))
     C = scipy.linalg.block_diag(*(b[2] for b in blocks.values()))
     n = sum(b[0].shape[0] for b in blocks.values())
