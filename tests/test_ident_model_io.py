@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -81,6 +82,26 @@ def test_file_has_the_documented_keys(saved):
     assert data["inputs"] == [{"name": "speed", "unit": "-"}]
     assert data["disturbances"] == [{"name": "temp_out", "unit": "°C"}]
     assert data["outputs"][1] == {"name": "power_elec", "unit": "W"}
+
+
+def test_the_input_range_round_trips_and_a_file_without_it_loads_as_none(
+    tmp_path, saved, identified
+):
+    # The design stage records the smallest running command the model was identified over;
+    # the file keeps it with the input, and a file written without it still loads.
+    sys, models = identified
+    assert sys.input_min is None and load_model(saved)[0].input_min is None
+    recorded = dataclasses.replace(sys, input_min=(0.23,))
+    assert recorded != sys  # part of the model's equality
+    path = tmp_path / "recorded.json"
+    save_model(path, recorded, arx=models, meta=META)
+    data = json.loads(path.read_text(encoding="utf-8"))
+    assert data["inputs"] == [{"name": "speed", "unit": "-", "min": 0.23}]
+    loaded, _ = load_model(path)
+    assert loaded == recorded and loaded.input_min == (0.23,)
+    rewrite(path, lambda d: d["inputs"][0].update(min="low"))
+    with pytest.raises(ModelFileError, match=r"\"min\" must be a finite number"):
+        load_model(path)
 
 
 def test_static_model_round_trip(tmp_path):

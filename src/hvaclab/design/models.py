@@ -5,6 +5,8 @@ on: :func:`mpc_model` for the study's MPC, :func:`economic_models` for ``mpc-eco
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from hvaclab.control.economic import EconomicModels, PowerModel
@@ -44,9 +46,11 @@ def mpc_model(
     Returns
     -------
     StateSpaceModel
-        Inputs ``speed``, disturbance ``temp_out``, the five identified outputs.
+        Inputs ``speed``, disturbance ``temp_out``, the five identified outputs; its
+        ``input_min`` is the unit's smallest running command (the excitation's low level).
     """
-    return identification(plant, signal, sample_time, seed=seed).system
+    system = identification(plant, signal, sample_time, seed=seed).system
+    return dataclasses.replace(system, input_min=(plant.heat_pump.command_min,))
 
 
 def economic_models(
@@ -79,6 +83,8 @@ def economic_models(
     Returns
     -------
     EconomicModels
+        Its temperature model's ``input_min`` is the unit's smallest running command (and 1,
+        the running flag's value while running).
     """
     if not isinstance(plant, Plant):
         raise ConfigError("economic_models needs a Plant")
@@ -108,6 +114,7 @@ def economic_models(
         {"temp_in": fitted}, sample_time, manipulated=(0, 1), disturbances=(2,),
         input_names=ECONOMIC_INPUTS, units={"on": "-"},
     )  # fmt: skip
+    model = dataclasses.replace(model, input_min=(plant.heat_pump.command_min, 1.0))
     u, temp_out, power_elec = (np.concatenate(column) for column in zip(*powers, strict=True))
     power = PowerModel.fit(u, temp_out, power_elec)
     return EconomicModels(model=model, power=power, fit_test_pct=search.fit_sim_test)

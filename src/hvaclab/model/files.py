@@ -9,7 +9,7 @@ round trip is exact. Schema (version 1)::
     {
       "schema_version": 1,
       "sample_time": 600.0,                                  # [s]
-      "inputs":       [{"name": "speed", "unit": "-"}],      # manipulated inputs (B, D)
+      "inputs":       [{"name": "speed", "unit": "-", "min": 0.23}],  # manipulated (B, D)
       "disturbances": [{"name": "temp_out", "unit": "°C"}],  # measured disturbances (E, F)
       "outputs":      [{"name": "temp_in", "unit": "°C"}, ...],
       "orders":       {"temp_in": {"na": 2, "nb": [2, 2], "nk": [1, 0]}, ...},
@@ -19,6 +19,10 @@ round trip is exact. Schema (version 1)::
       "meta":         {...},                                 # the rest of meta
       "A": [[...]], "B": [[...]], "E": [[...]], "C": [[...]], "D": [[...]], "F": [[...]]
     }
+
+An input's ``"min"`` is the smallest running value it was identified over
+(:attr:`~hvaclab.model.StateSpaceModel.input_min`); it is written when the model records it,
+for every manipulated input, and a file without it loads as a model that records none.
 """
 
 from __future__ import annotations
@@ -60,8 +64,12 @@ _REQUIRED = (
 )
 
 
-def _signals(names, units) -> list[dict]:
-    return [{"name": n, "unit": u} for n, u in zip(names, units, strict=True)]
+def _signals(names, units, smallest=None) -> list[dict]:
+    out = [{"name": n, "unit": u} for n, u in zip(names, units, strict=True)]
+    if smallest is not None:
+        for signal, value in zip(out, smallest, strict=True):
+            signal["min"] = value
+    return out
 
 
 def save_model(
@@ -118,7 +126,7 @@ def save_model(
     data = {
         "schema_version": SCHEMA_VERSION,
         "sample_time": sys.sample_time,
-        "inputs": _signals(sys.input_names, sys.input_units),
+        "inputs": _signals(sys.input_names, sys.input_units, sys.input_min),
         "disturbances": _signals(sys.disturbance_names, sys.disturbance_units),
         "outputs": _signals(sys.output_names, sys.output_units),
         "orders": {
@@ -171,6 +179,24 @@ def _signal_list(path: Path, data: dict, key: str) -> tuple[tuple[str, ...], tup
             f'model file {path}: {key} must be a list of {{"name": str, "unit": str}} objects'
         )
     return tuple(s["name"] for s in value), tuple(s["unit"] for s in value)
+
+
+def _input_min(path: Path, data: dict) -> tuple[float, ...] | None:
+    """The inputs' ``"min"`` entries: one finite number per input, or none at all."""
+    given = [s for s in data["inputs"] if "min" in s]
+    if not given:
+        return None
+    if len(given) != len(data["inputs"]):
+        raise ModelFileError(
+            f'model file {path}: inputs give "min" for some inputs only; give it for every '
+            "input or for none"
+        )
+    values = [s["min"] for s in given]
+    if not all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in values
+    ):
+        raise ModelFileError(f'model file {path}: an input\'s "min" must be a finite number')
+    return tuple(float(v) for v in values)
 
 
 def _check_arx_sections(path: Path, data: dict, outputs: tuple[str, ...], n_inputs: int) -> int:
@@ -276,6 +302,7 @@ def load_model(path: str | os.PathLike) -> tuple[StateSpaceModel, dict]:
     ):
         raise ModelFileError(f"model file {path}: sample_time must be a positive number of s")
     in_names, in_units = _signal_list(path, data, "inputs")
+    in_min = _input_min(path, data)
     dist_names, dist_units = _signal_list(path, data, "disturbances")
     out_names, out_units = _signal_list(path, data, "outputs")
     n_u, n_d, n_y = len(in_names), len(dist_names), len(out_names)
@@ -305,6 +332,7 @@ def load_model(path: str | os.PathLike) -> tuple[StateSpaceModel, dict]:
             output_units=out_units,
             input_units=in_units,
             disturbance_units=dist_units,
+            input_min=in_min,
         )
     except ConfigError as exc:
         raise ModelFileError(f"model file {path}: {exc}") from None

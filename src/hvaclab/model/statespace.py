@@ -52,6 +52,20 @@ def _frozen_matrix(value, name: str) -> np.ndarray:
     return m
 
 
+def _input_min(value, n_inputs: int) -> tuple[float, ...]:
+    """``input_min`` as a tuple of finite floats, one per manipulated input."""
+    if isinstance(value, str) or not hasattr(value, "__len__"):
+        raise ConfigError(f"input_min must be a sequence of numbers, got {value!r}")
+    if len(value) != n_inputs:
+        raise ConfigError(f"input_min has {len(value)} entries, expected {n_inputs}")
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
+            raise ConfigError(f"input_min must hold numbers, got {v!r}")
+        if not np.isfinite(v):
+            raise ConfigError(f"input_min must hold finite numbers, got {v!r}")
+    return tuple(float(v) for v in value)
+
+
 @dataclass(frozen=True, eq=False)
 class StateSpaceModel:
     r"""
@@ -86,6 +100,11 @@ class StateSpaceModel:
     """Unit of each manipulated input; ``None`` becomes the glossary's unit or ``""``."""
     disturbance_units: tuple[str, ...] | None = None
     """Unit of each disturbance; ``None`` becomes the glossary's unit or ``""``."""
+    input_min: tuple[float, ...] | None = None
+    """The smallest running value of each manipulated input the model was identified over
+    (the unit's smallest running command for ``speed``; 1 for a running flag), in input
+    units; ``None``: not recorded. A controller built on the model takes its smallest running
+    command from it. [input units]"""
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -138,6 +157,8 @@ class StateSpaceModel:
         ):
             if len(getattr(self, name)) != ref:
                 raise ConfigError(f"{name} has {len(getattr(self, name))} entries, expected {ref}")
+        if self.input_min is not None:
+            set_(self, "input_min", _input_min(self.input_min, n_u))
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, StateSpaceModel):
