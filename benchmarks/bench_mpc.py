@@ -425,14 +425,15 @@ def print_table(rows, base_step: tuple[float, float], base_qp: tuple[float, floa
 
 def main() -> None:
     print_machine()
-    settings = MpcSettings()
+    plant = Plant()
+    settings = MpcSettings(mv_min=plant.heat_pump.command_min)  # Table 3 on the unit's range
     print(
         f"Problem: Table 3, p = {settings.prediction_horizon}, m = {settings.control_horizon}"
         f", weights {settings.weight_output} / {settings.weight_mv} / "
         f"{settings.weight_mv_rate}, MV in [{settings.mv_min}, {settings.mv_max}], soft band "
         f"{settings.band.lower}-{settings.band.upper} °C, slack weight {settings.slack_weight:g}"
     )
-    model = mpc_model(Plant())
+    model = mpc_model(plant)
     print(f"Model: {model.A.shape[0]} states, outputs {', '.join(model.output_names)}")
     notes = []
 
@@ -504,7 +505,7 @@ def main() -> None:
         )
 
     # 4. mpc-economic, over replays of its own closed-loop run, fast path and reference.
-    economic = make_economic(economic_models(Plant()))
+    economic = make_economic(economic_models(plant))
     eco_reference = EconomicMPC(economic.model, economic.power, economic.settings, fast=False)
     eco_episode = record_episode(eco_reference)
     eco_steps, eco_diffs = time_replays(

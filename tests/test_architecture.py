@@ -122,13 +122,14 @@ def test_a_model_free_controller_refuses_a_design():
         make(reference_id(), design=object())
 
 
-def _two_state_model():
+def _two_state_model(**fields):
     from hvaclab.model import StateSpaceModel
 
     return StateSpaceModel(
         A=[[0.80, 0.15], [0.02, 0.97]], B=[[-1.2], [0.0]], E=[[0.05], [0.01]], C=[[1.0, 0.0]],
         D=[[0.0]], F=[[0.0]], sample_time=600.0, input_names=("speed",),
         disturbance_names=("temp_out",), output_names=("temp_in",), output_units=("°C",),
+        **fields,
     )  # fmt: skip
 
 
@@ -145,11 +146,14 @@ def test_the_context_reaches_the_model_based_controllers():
         assert mpc.settings.band == band, cid
         if controller is not mpc:  # the gradient rule uses the same band's upper limit
             assert controller.band == band, cid
-        # Without the context, the default unit's and the study's.
-        plain = getattr(make(cid, design=_two_state_model()), "inner", None) or make(
-            cid, design=_two_state_model()
-        )
-        assert plain.settings.mv_min == 0.23 and plain.settings.band.upper == 27.0, cid
+        # Without the context: the smallest command the model records, and the study's band.
+        recorded = _two_state_model(input_min=(0.35,))
+        plain = make(cid, design=recorded)
+        plain = getattr(plain, "inner", plain)
+        assert plain.settings.mv_min == 0.35 and plain.settings.band.upper == 27.0, cid
+        # A model that records none, and no context: an error, never a default unit's.
+        with pytest.raises(ConfigError, match=r"mv_min=.*hvaclab\.design\.build"):
+            make(cid, design=_two_state_model())
 
 
 def test_the_runs_context_is_not_a_controller_setting(tmp_path):
@@ -205,14 +209,14 @@ def _overrides(n_steps: int):
     return [values[(k // 4) % 4] if k % 4 == 3 else None for k in range(n_steps)]
 
 
-def _forecast_reader_600():
+def _forecast_reader_600(plant):
     # A controller that reads the forecast (the gradient rule looks one period ahead) and keeps
     # state (the PI's integrator), sampled at the Gym env's 600 s control step.
-    return make("pi-variable-setpoint-gradient", sample_time=600.0)
+    return design.build("pi-variable-setpoint-gradient", plant, {"sample_time": 600.0})[0]
 
 
-def _pi_600():
-    return make(reference_id(), sample_time=600.0)
+def _pi_600(plant):
+    return design.build(reference_id(), plant, {"sample_time": 600.0})[0]
 
 
 def test_the_service_the_gym_env_and_run_closed_loop_give_the_same_trajectory(short_plant):
@@ -226,11 +230,11 @@ def test_the_service_the_gym_env_and_run_closed_loop_give_the_same_trajectory(sh
 
     # 1. run_closed_loop with the overrides as a function of time.
     reference = run_closed_loop(
-        _forecast_reader_600(), plant, override=lambda t: overrides[round(t / step)]
+        _forecast_reader_600(plant), plant, override=lambda t: overrides[round(t / step)]
     ).plant.timeseries
 
     # 2. The BOPTEST service, its baseline the same controller, the overrides as oveSpeed.
-    case = ResidentialCoolingCase(plant, baseline=_forecast_reader_600())
+    case = ResidentialCoolingCase(plant, baseline=_forecast_reader_600(plant))
     case.set_step({"step": step})
     for u in overrides:
         body = {} if u is None else {"oveSpeed_u": u, "oveSpeed_activate": 1}
@@ -240,7 +244,7 @@ def test_the_service_the_gym_env_and_run_closed_loop_give_the_same_trajectory(sh
     # 3. The Gym env, the controller outside it: its command, or the override, as the action.
     env = gym_env.ResidentialCoolingEnv(weather=plant.weather, control_step=step)
     env.reset(options={"temp_in": plant.initial.temp_in})
-    controller = _forecast_reader_600()
+    controller = _forecast_reader_600(plant)
     controller.reset(seed=0)
     loop = env.loop
     forecasts = PerfectForecast(plant.weather)
@@ -273,7 +277,7 @@ def test_the_service_with_its_60_s_baseline_equals_run_closed_loop(short_plant):
     n = round(plant.n_steps * plant.dt / step)
     overrides = _overrides(n)
     reference = run_closed_loop(
-        make(reference_id()), plant, override=lambda t: overrides[int(t // step)]
+        design.build(reference_id(), plant)[0], plant, override=lambda t: overrides[int(t // step)]
     ).plant.timeseries
     case = ResidentialCoolingCase(plant)
     case.set_step({"step": step})
@@ -291,8 +295,8 @@ def test_the_service_with_its_60_s_baseline_equals_run_closed_loop(short_plant):
 
 
 def test_closed_loop_advances_in_any_chunks_like_one_run(short_plant):
-    whole = run_closed_loop(_pi_600(), short_plant).plant.timeseries
-    loop = ClosedLoop(short_plant, _pi_600())
+    whole = run_closed_loop(_pi_600(short_plant), short_plant).plant.timeseries
+    loop = ClosedLoop(short_plant, _pi_600(short_plant))
     for seconds in (30.0, 600.0, 1234.0, 10.0, 7200.0):
         loop.advance(seconds)
     while not loop.done:
@@ -441,6 +445,7 @@ def test_simulate_runs_the_mpc_designed_on_its_own_plant(tmp_path):
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     plant = Plant(weather=load_weather("hot-dry", hours=24.0))
     model = design.mpc_model(plant)
+    # Without command_min the MPC takes the model's smallest command: the plant's unit's.
     expected = run_closed_loop(make("mpc", design=model), plant).plant.summary()
     assert summary["energy_elec"] == pytest.approx(expected["energy_elec"], rel=1e-12)
     record = summary["models"]["mpc_model"]

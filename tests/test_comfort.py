@@ -38,11 +38,12 @@ def test_the_named_definitions_are_en_16798_1_and_the_study():
 def test_a_band_change_moves_the_set_point_controllers():
     band = ComfortBand(23.0, 26.0)
     for cid in (role_id("thermostat"), reference_id()):
-        default = make(cid)
-        moved = make(cid, band=band)
+        default = make(cid, command_min=0.23)
+        moved = make(cid, band=band, command_min=0.23)
         assert default.setpoint == 26.0  # 27 - 1 K of hysteresis
         assert moved.setpoint == 25.0  # 26 - 1 K: the unit switches on at the upper limit
-        assert make(cid, band=band, setpoint=24.5).setpoint == 24.5  # unless set explicitly
+        explicit = make(cid, band=band, command_min=0.23, setpoint=24.5)
+        assert explicit.setpoint == 24.5  # unless set explicitly
 
 
 def test_tables_give_a_definition_or_one_clear_error():

@@ -16,8 +16,9 @@ from hvaclab.control import (
     registered,
     spec,
 )
+from hvaclab.control.base import command_min_of, is_feasible_command
 from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI
-from hvaclab.design import cached_design, fit_fopdt, simc_pi, tune_pi
+from hvaclab.design import build, fit_fopdt, simc_pi, tune_pi
 from hvaclab.errors import ConfigError
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import (
@@ -36,6 +37,8 @@ STUDY_IDS = (
     "pi-variable-setpoint",
     "pi-variable-setpoint-gradient",
 )
+#: The default unit's smallest running command, passed where a test builds a PI by hand.
+COMMAND_MIN = 0.23
 
 
 def _obs(temp_in, temp_out=30.0, time=0.0):
@@ -53,18 +56,44 @@ def test_study_controllers_are_registered():
 
 
 @pytest.fixture(scope="module")
-def designs():
-    """Every design the registered controllers need, run once on the default plant."""
-    plant = Plant()
-    names = dict.fromkeys(spec(c).design for c in registered() if spec(c).design)
-    return {name: cached_design(name, plant) for name in names}
+def plant():
+    """The default plant (its designs are cached once per process by design.build)."""
+    return Plant()
 
 
 @pytest.mark.parametrize("controller_id", registered())
-def test_every_registered_controller_passes_the_contract_checker(controller_id, designs):
-    name = spec(controller_id).design
-    kwargs = {} if name is None else {"design": designs[name].result}
-    check_controller(make(controller_id, **kwargs))
+def test_every_registered_controller_passes_the_contract_checker(controller_id, plant):
+    controller, _ = build(controller_id, plant)
+    assert command_min_of(controller) in (None, plant.heat_pump.command_min), controller_id
+    check_controller(controller)
+
+
+@pytest.mark.parametrize(
+    "controller_id", ["pi-hysteresis", "pi-variable-setpoint", "pi-variable-setpoint-gradient"]
+)
+def test_a_pi_without_the_units_smallest_command_is_a_one_line_config_error(controller_id):
+    # A PI has no model to take it from, and no default unit to fall back on.
+    with pytest.raises(ConfigError, match=r"smallest running command: command_min=") as err:
+        make(controller_id)
+    assert "hvaclab.design.build(controller_id, plant)" in str(err.value)
+    assert "\n" not in str(err.value)
+    with pytest.raises(ConfigError, match="command_min"):
+        PI(setpoint=26.0)
+    assert command_min_of(make(controller_id, command_min=0.3)) == 0.3  # wrapped or not
+
+
+def test_on_off_needs_no_smallest_command():
+    controller = make("on-off")
+    assert command_min_of(controller) is None
+    check_controller(controller)
+
+
+def test_the_feasible_command_needs_its_smallest_command():
+    assert is_feasible_command(0.0, 0.3) and is_feasible_command(0.3, 0.3)
+    assert not is_feasible_command(0.25, 0.3) and is_feasible_command(0.25, 0.23)
+    assert not is_feasible_command(1, 0.23)  # a Python float only
+    with pytest.raises(TypeError):
+        is_feasible_command(0.5)  # type: ignore[call-arg]
 
 
 @pytest.mark.parametrize(
@@ -90,7 +119,14 @@ def test_checker_catches_a_broken_controller():
             return 0.1  # infeasible: between off and minimum speed
 
     with pytest.raises(AssertionError, match=r"0\.23"):
-        check_controller(Bad())
+        check_controller(Bad(), command_min=0.23)
+    check_controller(Bad())  # it declares no smallest command: 0.1 lies in [0, 1]
+
+    class BadWithItsMinimum(Bad):
+        command_min = 0.3  # the checker takes the controller's own (command_min_of)
+
+    with pytest.raises(AssertionError, match=r"\[0\.3, 1\]"):
+        check_controller(BadWithItsMinimum())
 
     class Drifting(Controller):
         id = "drifting"
@@ -112,7 +148,7 @@ def test_on_off_hysteresis_logic():
 
 
 def test_pi_clips_to_minimum_speed_and_switches_off_below_the_band():
-    c = PI(setpoint=26.0, hysteresis=1.0)
+    c = PI(setpoint=26.0, hysteresis=1.0, command_min=COMMAND_MIN)
     assert c.step(_obs(26.5), _fc([30, 30])) == 0.0  # off until above the band
     u = c.step(_obs(27.2), _fc([30, 30]))
     # Bumpless start at minimum speed, plus one sample of integral action:
@@ -123,7 +159,7 @@ def test_pi_clips_to_minimum_speed_and_switches_off_below_the_band():
 
 
 def test_pi_anti_windup_stops_the_integrator_at_saturation():
-    c = PI(setpoint=26.0, hysteresis=1.0, kp=0.8, ti=600.0)
+    c = PI(setpoint=26.0, hysteresis=1.0, kp=0.8, ti=600.0, command_min=COMMAND_MIN)
     c.step(_obs(27.5), _fc([30, 30]))
     for _ in range(200):  # a long time far above the set-point: saturated at 1
         assert c.step(_obs(29.0), _fc([30, 30])) == 1.0
@@ -136,7 +172,7 @@ def test_pi_anti_windup_stops_the_integrator_at_saturation():
 
 
 def test_variable_setpoint_follows_outdoor_minus_offset_clipped_to_the_band():
-    c = PI(variable_setpoint=True, offset=5.0, band=ComfortBand(24.0, 27.0))
+    c = PI(variable_setpoint=True, offset=5.0, band=ComfortBand(24.0, 27.0), command_min=0.23)
     assert c.current_setpoint(_obs(26, temp_out=30.5)) == pytest.approx(25.5)
     assert c.current_setpoint(_obs(26, temp_out=40.0)) == 27.0
     assert c.current_setpoint(_obs(26, temp_out=25.0)) == 24.0
@@ -164,9 +200,10 @@ def test_gradient_rule_forces_off_only_when_falling_and_near_the_upper_limit():
     [
         (lambda: OnOff(hysteresis=-1.0), "hysteresis"),
         (lambda: OnOff(setpoint=50.0), "setpoint"),
-        (lambda: PI(kp=-0.5), "kp"),
-        (lambda: PI(ti=0.0), "ti"),
-        (lambda: PI(sample_time=float("nan")), "sample_time"),
+        (lambda: PI(kp=-0.5, command_min=COMMAND_MIN), "kp"),
+        (lambda: PI(ti=0.0, command_min=COMMAND_MIN), "ti"),
+        (lambda: PI(sample_time=float("nan"), command_min=COMMAND_MIN), "sample_time"),
+        (lambda: PI(command_min=-0.1), "command_min"),
         (lambda: ComfortBand(27.0, 24.0), "comfort band"),
         (lambda: GradientShutdown(OnOff(), delta=-1.0), "delta"),
         (lambda: make("no-such-controller"), "unknown controller"),
@@ -243,8 +280,8 @@ def test_default_pi_gains_are_what_the_documented_tuning_gives_on_the_default_pl
 
 
 @pytest.fixture(scope="module")
-def runs():
-    return {cid: run_closed_loop(make(cid)) for cid in STUDY_IDS}
+def runs(plant):
+    return {cid: run_closed_loop(build(cid, plant)[0], plant) for cid in STUDY_IDS}
 
 
 def test_every_controller_keeps_the_mean_indoor_temperature_in_the_band(runs):

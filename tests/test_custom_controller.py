@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 from pathlib import Path
 
@@ -65,9 +66,22 @@ def test_the_example_needs_its_design(example):
         make("preview-thermostat")
 
 
+def test_the_example_takes_its_smallest_command_from_the_model_or_the_run(
+    example, two_state_model
+):
+    # A hand-made model records no input range: the command must be given.
+    with pytest.raises(ConfigError, match=r"smallest running command: command_min=") as err:
+        make("preview-thermostat", design=two_state_model)
+    assert "hvaclab.design.build" in str(err.value)
+    recorded = dataclasses.replace(two_state_model, input_min=(0.35,))
+    assert make("preview-thermostat", design=recorded).command_min == 0.35
+    given = make("preview-thermostat", design=recorded, command_min=0.3)
+    assert given.command_min == 0.3  # the run's wins
+
+
 def test_each_check_runs_alone_and_names_what_fails(two_state_model):
     module = _load_example()
-    good = module.PreviewThermostat(two_state_model)
+    good = module.PreviewThermostat(two_state_model, command_min=0.3)
     for check in CHECKS.values():
         check(good)  # each usable alone
 
@@ -76,7 +90,7 @@ def test_each_check_runs_alone_and_names_what_fails(two_state_model):
             return 0.1  # between off and the smallest running command
 
     with pytest.raises(AssertionError, match="expected a float in"):
-        CHECKS["feasible_commands"](Infeasible(two_state_model))
+        CHECKS["feasible_commands"](Infeasible(two_state_model, command_min=0.3))
 
     class Drifting(module.PreviewThermostat):
         def reset(self, *, seed=None):
@@ -84,14 +98,14 @@ def test_each_check_runs_alone_and_names_what_fails(two_state_model):
             self.setpoint += 1.0  # state that reset() does not restore
 
     with pytest.raises(AssertionError, match="not deterministic"):
-        CHECKS["reset_determinism"](Drifting(two_state_model))
+        CHECKS["reset_determinism"](Drifting(two_state_model, command_min=0.3))
 
     class NaNInfo(module.PreviewThermostat):
         def info(self):
             return {"predicted": float("nan")}
 
     with pytest.raises(AssertionError, match="finite numbers"):
-        CHECKS["finite_info"](NaNInfo(two_state_model))
+        CHECKS["finite_info"](NaNInfo(two_state_model, command_min=0.3))
 
 
 def test_an_installed_package_registers_through_an_entry_point(monkeypatch):
@@ -126,7 +140,8 @@ def test_the_example_runs_in_closed_loop_on_a_model_designed_on_the_plant(exampl
     from hvaclab.weather import tirana_2023_07
 
     plant = Plant(weather=tirana_2023_07().select(hours=12.0))
-    controller = make("preview-thermostat", design=design.mpc_model(plant))
+    controller, _ = design.build("preview-thermostat", plant)
+    assert controller.command_min == plant.heat_pump.command_min
     run = run_closed_loop(controller, plant)
     ts = run.plant.timeseries
     # It cools (the unit runs at its command) and holds the house near its set-point band.
@@ -142,8 +157,8 @@ def test_check_attributes_names_what_is_missing(two_state_model):
         id = ""
 
     with pytest.raises(AssertionError, match="id must be a non-empty string"):
-        CHECKS["attributes"](Nameless(two_state_model))
-    bad = module.PreviewThermostat(two_state_model)
+        CHECKS["attributes"](Nameless(two_state_model, command_min=0.3))
+    bad = module.PreviewThermostat(two_state_model, command_min=0.3)
     bad.horizon = 0
     with pytest.raises(AssertionError, match="horizon must be a positive integer"):
         check_controller(bad)

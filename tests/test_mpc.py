@@ -13,7 +13,7 @@ import pytest
 from hvaclab import design
 from hvaclab.comfort import default_band
 from hvaclab.control import check_controller, make
-from hvaclab.control.base import Controller
+from hvaclab.control.base import Controller, command_min_of
 from hvaclab.control.classical import GradientShutdown
 from hvaclab.control.mpc import COMPILED, MPC, MpcSettings
 from hvaclab.errors import ConfigError, ModelFileError
@@ -89,7 +89,7 @@ def test_first_move_equals_an_independent_cvxpy_formulation(model, control_horiz
     for xa, d, ref, u_prev in _random_cases(model, mpc, 100, seed=control_horizon):
         z, status, _ = mpc.optimal_moves(xa, d, ref, u_prev)
         assert status >= 1
-        u_ref, eps_ref = _cvxpy_first_move(model, s, xa, d, ref, u_prev)
+        u_ref, eps_ref = _cvxpy_first_move(model, mpc.settings, xa, d, ref, u_prev)
         assert z[0] == pytest.approx(u_ref, abs=1e-6)
         assert z[-1] == pytest.approx(eps_ref, abs=1e-5)
         slack_active += z[-1] > 1e-6
@@ -323,5 +323,45 @@ def test_an_unstable_prediction_model_is_refused_unless_allowed():
     )  # fmt: skip
     with pytest.raises(ConfigError, match=r"unstable \(largest pole modulus 1\.0100"):
         MPC(unstable)
-    mpc = MPC(unstable, MpcSettings(allow_unstable=True))
+    mpc = MPC(unstable, MpcSettings(allow_unstable=True, mv_min=0.23))
     assert mpc.model.pole_max() == pytest.approx(1.01)
+
+
+def _two_state_model(**fields):
+    """A hand-made model: air and mass of a house at 600 s."""
+    return StateSpaceModel(
+        A=[[0.80, 0.15], [0.02, 0.97]], B=[[-1.2], [0.0]], E=[[0.05], [0.01]], C=[[1.0, 0.0]],
+        D=[[0.0]], F=[[0.0]], sample_time=600.0, input_names=("speed",),
+        disturbance_names=("temp_out",), output_names=("temp_in",), output_units=("°C",),
+        **fields,
+    )  # fmt: skip
+
+
+def test_the_smallest_command_is_the_models_unless_set(model):
+    # The design stage records the range the model was identified over; the MPC takes it.
+    unit_min = Plant().heat_pump.command_min
+    assert model.input_min == (unit_min,)
+    mpc = MPC(model)
+    assert mpc.settings.mv_min == unit_min and mpc._lower[0] == unit_min
+    assert MPC(_two_state_model(input_min=(0.3,))).settings.mv_min == 0.3
+    # An explicit setting wins: MpcSettings' mv_min, or make's command_min (the run's).
+    explicit = MPC(model, MpcSettings(mv_min=0.4))
+    assert explicit.settings.mv_min == 0.4 and explicit._lower[0] == 0.4
+    assert make("mpc", design=model, command_min=0.35).settings.mv_min == 0.35
+    assert make("mpc", design=model, command_min=0.35, mv_min=0.4).settings.mv_min == 0.4
+    assert command_min_of(make("mpc-gradient", design=model)) == unit_min  # through .inner
+
+
+def test_a_model_without_its_input_range_needs_the_setting():
+    hand_made = _two_state_model()
+    assert hand_made.input_min is None
+    for build in (lambda: MPC(hand_made), lambda: make("mpc-gradient", design=hand_made)):
+        with pytest.raises(ConfigError, match=r"mv_min=.*hvaclab\.design\.build") as err:
+            build()
+        assert "\n" not in str(err.value)
+    assert MPC(hand_made, MpcSettings(mv_min=0.3)).settings.mv_min == 0.3
+    assert command_min_of(make("mpc-gradient", design=hand_made, command_min=0.3)) == 0.3
+    with pytest.raises(ConfigError, match="input_min has 2 entries"):
+        _two_state_model(input_min=(0.3, 1.0))
+    with pytest.raises(ConfigError, match="finite"):
+        _two_state_model(input_min=(float("nan"),))

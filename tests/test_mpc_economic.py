@@ -205,6 +205,21 @@ def test_solver_failure_holds_the_applied_command(models, monkeypatch, fast):
     assert info["energy_kwh"] == 0.0 and info["discomfort_kh"] == 0.0
 
 
+def test_the_smallest_command_is_the_temperature_models_unless_set(models):
+    import dataclasses
+
+    unit_min = Plant().heat_pump.command_min
+    assert models.model.input_min == (unit_min, 1.0)  # the command's, the running flag's
+    assert make_economic(models).settings.command_min == unit_min
+    assert make_economic(models, command_min=0.3).settings.command_min == 0.3  # it wins
+    assert make("mpc-economic", design=models, command_min=0.35).settings.command_min == 0.35
+    bare = dataclasses.replace(models.model, input_min=None)
+    unrecorded = dataclasses.replace(models, model=bare)
+    with pytest.raises(ConfigError, match=r"command_min=.*hvaclab\.design\.build"):
+        make_economic(unrecorded)
+    assert make_economic(unrecorded, command_min=0.3).settings.command_min == 0.3
+
+
 def test_without_models_it_is_a_config_error_naming_the_design():
     # No silent fallback to models identified on another plant.
     with pytest.raises(ConfigError, match=r"hvaclab\.design\.economic_models"):
@@ -215,7 +230,8 @@ def test_without_models_it_is_a_config_error_naming_the_design():
 
 def test_closed_loop_keeps_comfort_and_beats_pi_on_energy(models):
     eco = run_closed_loop(make_economic(models))
-    pi = run_closed_loop(make("pi-hysteresis"))
+    plant = Plant()
+    pi = run_closed_loop(design.build("pi-hysteresis", plant)[0], plant)
     ts = eco.plant.timeseries
     discomfort = ((ts["temp_in"] - 27).clip(lower=0) + (24 - ts["temp_in"]).clip(lower=0)).sum()
     assert discomfort * 10 / 3600 < 0.1  # K h over 48 h

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from hvaclab.control import Controller, ControllerSpec, register
-from hvaclab.control.base import default_command_min
+from hvaclab.errors import ConfigError
 from hvaclab.model import StateSpaceModel
 from hvaclab.ranges import check_positive
 
@@ -33,7 +33,8 @@ class PreviewThermostat(Controller):
     command : float, default 0.6
         The command while on. [-]
     command_min : float, optional
-        The unit's smallest running command (the run passes it). [-]
+        The unit's smallest running command (the run passes it; default: the model's, the
+        range it was identified over). [-]
     """
 
     id = "preview-thermostat"
@@ -51,8 +52,16 @@ class PreviewThermostat(Controller):
         self.horizon = 1
         self.setpoint = float(setpoint)
         self.hysteresis = check_positive("hysteresis", hysteresis)
-        low = default_command_min() if command_min is None else command_min
-        self.command = min(max(float(command), low), 1.0)
+        if command_min is None:  # the model's: the range it was identified over
+            if model.input_min is None:
+                raise ConfigError(
+                    "preview-thermostat needs the unit's smallest running command: "
+                    "command_min=..., which hvaclab.design.build(controller_id, plant) passes "
+                    "from the plant"
+                )
+            command_min = model.input_min[0]
+        self.command_min = check_positive("command_min", command_min)
+        self.command = min(max(float(command), self.command_min), 1.0)
         self._row = model.output_names.index("temp_in")
         self.reset()
 

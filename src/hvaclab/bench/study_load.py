@@ -18,7 +18,8 @@ import dataclasses
 import scipy.optimize
 
 from hvaclab.bench.kpis import kpis
-from hvaclab.control import make, reference_id
+from hvaclab.control import reference_id
+from hvaclab.design import build
 from hvaclab.plant.house import HouseParams, scaled_load
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import run_closed_loop
@@ -40,7 +41,8 @@ def mean_cooling(scale: float, weather: Weather | None = None) -> float:
     extended, _ = with_warmup(window, WARMUP_HOURS, window)
     house = dataclasses.replace(HouseParams(), **scaled_load(scale))
     plant = Plant(house, weather=extended)
-    run = run_closed_loop(make(reference_id()), plant).since(WARMUP_HOURS * SECONDS_PER_HOUR)
+    controller, _ = build(reference_id(), plant)
+    run = run_closed_loop(controller, plant).since(WARMUP_HOURS * SECONDS_PER_HOUR)
     return kpis(run.plant.timeseries, plant.dt).power_cool_mean
 
 

@@ -10,7 +10,9 @@ A controller is called at its own sampling period with what a real thermostat wo
   irradiance at ``time + k * sample_time``, ``k = 0 .. horizon``;
 
 and returns the compressor command in {0} U [command_min, 1], ``command_min`` being the
-unit's smallest running command (:attr:`~hvaclab.plant.heat_pump.HeatPumpParams.command_min`).
+unit's smallest running command. A controller takes it from its design (the model records the
+range it was identified over, :attr:`~hvaclab.model.StateSpaceModel.input_min`) or its
+settings (:func:`hvaclab.design.build` passes the plant's); never from a default unit.
 ``info()`` gives the internal signals of the last step (set-point, shutdown flag, QP status,
 solve time) for the logs.
 """
@@ -22,14 +24,13 @@ from typing import Protocol, runtime_checkable
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.observation import Observation
-from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.weather.forecast import Forecast
 
 __all__ = [
     "ComfortBand",
     "Controller",
     "Observation",
-    "default_command_min",
+    "command_min_of",
     "is_feasible_command",
 ]
 
@@ -61,12 +62,47 @@ class Controller(Protocol):
         return {}
 
 
-def default_command_min() -> float:
-    """The default unit's smallest running command (a controller's default). [-]"""
-    return HeatPumpParams().command_min
+def is_feasible_command(u: object, command_min: float) -> bool:
+    """
+    True for a Python float in {0} U [command_min, 1].
+
+    Parameters
+    ----------
+    u : object
+        A controller's command. [-]
+    command_min : float
+        The smallest running command. [-]
+    """
+    return isinstance(u, float) and math.isfinite(u) and (u == 0.0 or command_min <= u <= 1.0)
 
 
-def is_feasible_command(u: object, command_min: float | None = None) -> bool:
-    """True for a Python float in {0} U [command_min, 1] (default: the default unit's)."""
-    low = default_command_min() if command_min is None else command_min
-    return isinstance(u, float) and math.isfinite(u) and (u == 0.0 or low <= u <= 1.0)
+def command_min_of(controller: object) -> float | None:
+    """
+    The smallest running command a built controller uses, or None if it declares none.
+
+    Read from its ``command_min`` attribute, else its settings' ``mv_min`` or ``command_min``,
+    else those of the controller it wraps (``.inner``, e.g. the gradient rule's).
+
+    Parameters
+    ----------
+    controller : object
+        A built controller.
+
+    Returns
+    -------
+    float or None
+        [-]
+    """
+    seen: set[int] = set()
+    while controller is not None and id(controller) not in seen:
+        seen.add(id(controller))
+        settings = getattr(controller, "settings", None)
+        for value in (
+            getattr(controller, "command_min", None),
+            getattr(settings, "mv_min", None),
+            getattr(settings, "command_min", None),
+        ):
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                return float(value)
+        controller = getattr(controller, "inner", None)
+    return None

@@ -8,8 +8,11 @@ They are test utilities, so they assert::
 
     from hvaclab.control.checks import check_controller, check_feasible_commands
 
-    check_controller(my_controller)                       # every check
+    check_controller(my_controller, command_min=0.3)         # every check
     check_feasible_commands(my_controller, command_min=0.3)  # one of them
+
+Without ``command_min`` the feasibility check takes the controller's own
+(:func:`~hvaclab.control.base.command_min_of`).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from hvaclab.control.base import Controller, default_command_min, is_feasible_command
+from hvaclab.control.base import Controller, command_min_of, is_feasible_command
 from hvaclab.units import SECONDS_PER_DAY
 from hvaclab.weather.forecast import Forecast
 
@@ -92,9 +95,12 @@ def check_feasible_commands(
     Parameters
     ----------
     command_min : float, optional
-        The unit's smallest running command (default: the default unit's). [-]
+        The unit's smallest running command (default: the one the controller uses,
+        :func:`~hvaclab.control.base.command_min_of`; for a controller that declares none,
+        0: its commands are then checked against [0, 1]). [-]
     """
-    low = default_command_min() if command_min is None else command_min
+    low = command_min_of(controller) if command_min is None else command_min
+    low = 0.0 if low is None else low
     for k, u in enumerate(_episode(controller, n_steps, seed)):
         if not is_feasible_command(u, low):
             raise AssertionError(
@@ -141,6 +147,12 @@ def check_controller(
 ) -> None:
     """
     Run every check of :data:`CHECKS` on a controller.
+
+    Parameters
+    ----------
+    command_min : float, optional
+        The unit's smallest running command, for :func:`check_feasible_commands` (default:
+        the one the controller uses). [-]
 
     Raises
     ------

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller, default_command_min
+from hvaclab.control.base import ComfortBand, Controller
 from hvaclab.errors import ConfigError
 from hvaclab.ranges import check_positive
 
@@ -106,8 +106,9 @@ class PI(Controller):
         Integral time. [s]
     sample_time : float, default 60
         [s]
-    command_min : float, optional
-        Minimum running command (default: the default unit's). [-]
+    command_min : float
+        The unit's smallest running command, required (:func:`hvaclab.design.build` passes
+        the plant's; a PI has no model to take it from). [-]
     variable_setpoint : bool, default False
         If True the set-point is ``temp_out - offset`` clipped to the comfort band (seed
         section 4.3) instead of ``setpoint``.
@@ -138,12 +139,16 @@ class PI(Controller):
         self.kp = check_positive("kp", kp)
         self.ti = check_positive("ti", ti)
         self.sample_time = check_positive("sample_time", sample_time)
-        cmin = default_command_min() if command_min is None else command_min
-        self.command_min = check_positive("command_min", cmin)
         self.variable_setpoint = bool(variable_setpoint)
-        self.offset = float(offset)
         if self.variable_setpoint:
             self.id = "pi-variable-setpoint"
+        if command_min is None:
+            raise ConfigError(
+                f"{self.id} needs the unit's smallest running command: command_min=..., which "
+                "hvaclab.design.build(controller_id, plant) passes from the plant"
+            )
+        self.command_min = check_positive("command_min", command_min)
+        self.offset = float(offset)
         self.reset()
 
     def reset(self, *, seed=None):

@@ -52,10 +52,10 @@ import daqp
 import numpy as np
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller, default_command_min
+from hvaclab.control.base import ComfortBand, Controller
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
-from hvaclab.control.mpc import DaqpWorkspace, check_stable
+from hvaclab.control.mpc import DaqpWorkspace, check_stable, with_command_min
 from hvaclab.errors import ConfigError, ModelFileError
 from hvaclab.model.statespace import StateSpaceModel
 from hvaclab.ranges import check_positive
@@ -163,8 +163,9 @@ class EconomicSettings:
     """Quadratic price of discomfort. [kWh per (K^2 h)]"""
     weight_rate: float = 1.0
     """Penalty on command changes between blocks. [kWh per unit command squared]"""
-    command_min: float = field(default_factory=default_command_min)
-    """Smallest running command (default: the default unit's). [-]"""
+    command_min: float | None = None
+    """The unit's smallest running command; None: the temperature model's (the command's
+    :attr:`~hvaclab.model.StateSpaceModel.input_min`, which the design stage records). [-]"""
     noise_measurement: float = 0.05**2
     """Kalman filter: temperature measurement variance. [K2]"""
     noise_disturbance: float = 0.05**2
@@ -193,7 +194,7 @@ class EconomicSettings:
             check_positive(f"mpc-economic.{name}", getattr(self, name), allow_zero=True)
         if self.discomfort_price == 0 and self.discomfort_price_quadratic == 0:
             raise ConfigError("mpc-economic needs a positive discomfort price")
-        if not 0.0 < self.command_min < 1.0:
+        if self.command_min is not None and not 0.0 < self.command_min < 1.0:
             raise ConfigError("mpc-economic.command_min must lie in (0, 1)")
         if 2 * self.margin >= self.band.upper - self.band.lower:
             raise ConfigError("mpc-economic.margin leaves no room inside the band")
@@ -272,6 +273,8 @@ class EconomicMPC(DaqpWorkspace, Controller):
     power : PowerModel
         Convex electrical power model.
     settings : EconomicSettings, optional
+        Without ``command_min``, the model must record it (the command's
+        :attr:`~hvaclab.model.StateSpaceModel.input_min`); :attr:`settings` holds the one used.
     fast : bool, optional
         Step with the compiled kernels and a reused DAQP workspace or, if False, with the
         numpy reference (:meth:`optimal_moves`, ``daqp.solve``); by default the fast path where
@@ -284,8 +287,9 @@ class EconomicMPC(DaqpWorkspace, Controller):
         self, model, power: PowerModel, settings: EconomicSettings | None = None, *,
         fast: bool | None = None,
     ):  # fmt: skip
-        self.settings = settings or EconomicSettings()
-        _check_model(model, self.settings)
+        settings = settings or EconomicSettings()
+        _check_model(model, settings)
+        self.settings = with_command_min(settings, "command_min", model, "mpc-economic")
         if power.p2 < 0:
             raise ConfigError("the power model must be convex (p2 >= 0)")
         if fast and not COMPILED:
@@ -589,7 +593,9 @@ class EconomicModels:
     """What ``mpc-economic`` is built from (:func:`hvaclab.design.economic_models`)."""
 
     model: StateSpaceModel
-    """Temperature model: inputs (command, running flag), disturbance outdoor temperature."""
+    """Temperature model: inputs (command, running flag), disturbance outdoor temperature;
+    its ``input_min`` (the unit's smallest running command, and 1) is the controller's
+    smallest command unless its settings give one."""
     power: PowerModel
     """Convex electrical power model."""
     fit_test_pct: float = float("nan")

@@ -51,13 +51,13 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import daqp
 import numpy as np
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller, default_command_min
+from hvaclab.control.base import ComfortBand, Controller
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
 from hvaclab.errors import ConfigError, ModelFileError
@@ -133,8 +133,9 @@ class MpcSettings:
     """Weight on the command's distance to ``mv_target`` (enters squared). [-]"""
     weight_mv_rate: float = 0.15
     """Weight on command changes (enters squared). [-]"""
-    mv_min: float = field(default_factory=default_command_min)
-    """Lower command limit (hard); default: the default unit's smallest running command. [-]"""
+    mv_min: float | None = None
+    """Lower command limit (hard): the unit's smallest running command; None: the model's
+    (:attr:`~hvaclab.model.StateSpaceModel.input_min`, which the design stage records). [-]"""
     mv_max: float = 1.0
     """Upper command limit (hard). [-]"""
     mv_target: float = 0.0
@@ -181,7 +182,8 @@ class MpcSettings:
                      "noise_disturbance"):  # fmt: skip
             check_positive(f"mpc.{name}", getattr(self, name))
         check_positive("mpc.noise_state", self.noise_state, allow_zero=True)
-        if not 0.0 <= self.mv_min < self.mv_max <= 1.0:
+        low = 0.0 if self.mv_min is None else self.mv_min
+        if not 0.0 <= low < self.mv_max <= 1.0:
             raise ConfigError(f"mpc MV limits {self.mv_min}..{self.mv_max} must lie in [0, 1]")
         if self.weight_output == 0.0 and self.weight_mv == 0.0 and self.weight_mv_rate == 0.0:
             raise ConfigError("mpc weights are all zero: the problem has no objective")
@@ -228,7 +230,9 @@ class MPC(DaqpWorkspace, Controller):
         outdoor temperature as its only disturbance and ``temp_in`` among its outputs
         (:func:`hvaclab.design.mpc_model` identifies one on a plant).
     settings : MpcSettings, optional
-        Default: the study's Table 3.
+        Default: the study's Table 3, the smallest running command the model's. Without
+        ``mv_min``, the model must record it (:attr:`~hvaclab.model.StateSpaceModel.input_min`);
+        :attr:`settings` holds the one used.
     fast : bool, optional
         Step with the compiled kernels and a reused DAQP workspace or, if False, with the
         numpy reference (:meth:`estimate`, :meth:`qp`, ``daqp.solve``); by default the fast
@@ -241,8 +245,9 @@ class MPC(DaqpWorkspace, Controller):
         self, model: StateSpaceModel, settings: MpcSettings | None = None, *,
         fast: bool | None = None,
     ):  # fmt: skip
-        self.settings = settings or MpcSettings()
-        _check_model(model, self.settings)
+        settings = settings or MpcSettings()
+        _check_model(model, settings)
+        self.settings = with_command_min(settings, "mv_min", model, "the MPC")
         if fast and not COMPILED:
             raise ConfigError("fast=True needs numba, which is not installed")
         self.model = model
@@ -527,6 +532,28 @@ def _check_model(model, settings: MpcSettings) -> None:
             f"{settings.sample_time:g} s"
         )
     check_stable(model, "the MPC", settings.allow_unstable)
+
+
+def with_command_min(settings, name: str, model: StateSpaceModel, who: str):
+    """
+    ``settings`` with its smallest running command ``name`` set: the one given, else the
+    model's (the first manipulated input's :attr:`~StateSpaceModel.input_min`).
+
+    Raises
+    ------
+    ConfigError
+        If neither gives one.
+    """
+    if getattr(settings, name) is not None:
+        return settings
+    if model.input_min is None:
+        alias = "" if name == "command_min" else " (make(..., command_min=...))"
+        raise ConfigError(
+            f"{who} needs the unit's smallest running command: its model records none "
+            f"(input_min), so set {name}=...{alias}; "
+            "hvaclab.design.build(controller_id, plant) passes the plant's"
+        )
+    return replace(settings, **{name: model.input_min[0]})
 
 
 def check_stable(model: StateSpaceModel, who: str, allow_unstable: bool) -> None:

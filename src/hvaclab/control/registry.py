@@ -191,6 +191,9 @@ def reference_id() -> str:
 
 #: Where a run's context is set, for every controller at once.
 CONTEXT_SECTIONS = {"band": "[comfort]", "command_min": "[heat_pump]"}
+#: The smallest running command :func:`check_settings` builds a model-free controller with to
+#: check its own settings, before the run's unit is known (any value in (0, 1) would do). [-]
+CHECK_COMMAND_MIN = 0.5
 
 
 def check_settings(controller_id: str, settings: Mapping[str, Any]) -> None:
@@ -220,9 +223,12 @@ def check_settings(controller_id: str, settings: Mapping[str, Any]) -> None:
             raise ConfigError(f"controller {controller_id!r}: {exc}") from None
     elif s.design is None and settings:
         # A model-free controller is cheap to build: building it checks the values now,
-        # before any design or run (a bad value is then an error before any work).
+        # before any design or run (a bad value is then an error before any work). The run's
+        # smallest command is not known here: a stand-in lets the build check the rest (the
+        # run's build checks the unit's).
+        stand_in = {"command_min": CHECK_COMMAND_MIN} if "command_min" in s.uses else {}
         try:
-            s.build(**settings)
+            s.build(**settings, **stand_in)
         except TypeError as exc:
             raise ConfigError(f"controller {controller_id!r}: {exc}") from None
         except ConfigError as exc:
@@ -252,14 +258,16 @@ def make(
         The run's comfort band, for controllers that use one (ignored by the others).
     command_min : float, optional
         The unit's smallest running command, for controllers that modulate (ignored by the
-        others). [-]
+        others); a model-free one that modulates needs it, a model-based one takes its
+        model's when it is not given (:func:`hvaclab.design.build` passes the plant's). [-]
     **settings
         The controller's own settings (``spec.settings``); they win over the context.
 
     Raises
     ------
     ConfigError
-        For an unknown id, a missing or unexpected design, or an unknown or bad setting.
+        For an unknown id, a missing or unexpected design, an unknown or bad setting, or no
+        smallest running command for a controller that needs one.
     """
     s = spec(controller_id)
     check_settings(controller_id, settings)

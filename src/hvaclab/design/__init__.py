@@ -9,9 +9,9 @@ a controller::
     from hvaclab.control import make
 
     model = design.mpc_model(plant)                       # StateSpaceModel of this plant
-    mpc = make("mpc", design=model, band=band)
+    mpc = make("mpc", design=model, band=band)            # its smallest command: the model's
     gains = design.tune_pi(plant)                         # PIGains
-    pi = make("pi-hysteresis", **gains.settings())
+    pi = make("pi-hysteresis", **gains.settings(), command_min=plant.heat_pump.command_min)
 
 :func:`build` is the one way a registered controller is built for a plant: it runs the design
 its spec names (``spec.design``) once per plant (cached by :func:`plant_fingerprint`), builds

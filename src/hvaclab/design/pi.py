@@ -4,8 +4,9 @@ PI tuning on a plant: a step test, a first-order-plus-dead-time fit, and the SIM
 The default PI gains (:data:`hvaclab.control.classical.DEFAULT_KP`, ``DEFAULT_TI``) come from
 :func:`tune_pi` on the default plant; the test suite re-runs it so that a change to the plant
 that would detune the PI shows up. :func:`tune_pi` returns :class:`PIGains`; the controller is
-built in a second call (``make("pi-hysteresis", kp=gains.kp, ti=gains.ti)``), as
-python-control's ``lqr`` returns gains that ``create_statefbk_iosystem`` then uses.
+built in a second call (``build("pi-hysteresis", plant, gains.settings())``, which also passes
+the unit's smallest running command), as python-control's ``lqr`` returns gains that
+``create_statefbk_iosystem`` then uses.
 
 Procedure:
 
@@ -164,7 +165,7 @@ class PIGains:
 
     def settings(self) -> dict[str, float]:
         """The gains as controller settings, with the period they were tuned for:
-        ``make("pi-hysteresis", **gains.settings())``."""
+        ``build("pi-hysteresis", plant, gains.settings())``."""
         return {"kp": self.kp, "ti": self.ti, "sample_time": self.sample_time}
 
 

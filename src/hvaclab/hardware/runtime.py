@@ -35,7 +35,7 @@ from typing import Any
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.control import Controller, spec
-from hvaclab.control.base import is_feasible_command
+from hvaclab.control.base import command_min_of, is_feasible_command
 from hvaclab.design import Design, build, model_file_design
 from hvaclab.errors import ConfigError
 from hvaclab.hardware.chamber import Chamber
@@ -448,7 +448,8 @@ class Runtime:
                 start = _time.perf_counter()
                 u = controller.step(obs, fc)
                 solve = 1e6 * (_time.perf_counter() - start)
-                if not is_feasible_command(u, self.controllers_command_min(controller)):
+                low = self.controllers_command_min(controller)
+                if not is_feasible_command(u, 0.0 if low is None else low):
                     raise ConfigError(f"infeasible command {u!r}")
                 command = float(u)
                 self.calls += 1
@@ -478,9 +479,10 @@ class Runtime:
 
     @staticmethod
     def controllers_command_min(controller: Controller) -> float | None:
-        """The smallest running command a controller was built with (None: the default's)."""
-        value = getattr(controller, "command_min", None)
-        return float(value) if isinstance(value, int | float) else None
+        """The smallest running command a controller was built with
+        (:func:`~hvaclab.control.base.command_min_of`; None: it declares none, and its
+        commands are held to [0, 1], the unit's own minimum applying). [-]"""
+        return command_min_of(controller)
 
     # -- the loop ---------------------------------------------------------------------------
 
