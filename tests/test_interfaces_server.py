@@ -456,7 +456,7 @@ def test_the_study_period_gives_the_benchmark_energy(client, study_reference):
 def test_client_adapter_matches_the_benchmark_on_the_study_period(url, study_reference):
     expected, run = study_reference
     # pi-hysteresis samples every 60 s in the benchmark; the adapter drives it at that step.
-    result = adapter.run(make(reference_id()), url, scenario={"time_period": "study_48h"},
+    result = adapter.run(make(reference_id(), command_min=0.23), url, scenario={"time_period": "study_48h"},
                          step=60.0)  # fmt: skip
     got = result.kpis
     assert set(got) == set(KPI_UNITS)
@@ -498,14 +498,16 @@ def test_client_adapter_over_a_14_day_period_equals_the_in_process_test(url):
 
 def test_adapter_errors_are_clear(url):
     with pytest.raises(adapter.BoptestError, match="bestest_air"):
-        adapter.run(make("pi-hysteresis"), url, "bestest_air")
+        adapter.run(make("pi-hysteresis", command_min=0.23), url, "bestest_air")
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]  # nobody listens here once the socket closes
     with pytest.raises(adapter.BoptestError, match="cannot reach"):
-        adapter.run(make("pi-hysteresis"), f"http://127.0.0.1:{port}", timeout=2.0)
+        adapter.run(
+            make("pi-hysteresis", command_min=0.23), f"http://127.0.0.1:{port}", timeout=2.0
+        )
     with pytest.raises(ConfigError, match="url"):
-        adapter.run(make("pi-hysteresis"), "ftp://example.org")
+        adapter.run(make("pi-hysteresis", command_min=0.23), "ftp://example.org")
 
 
 # -- load ---------------------------------------------------------------------------------

@@ -49,6 +49,7 @@ __all__ = [
     "stack_models",
 ]
 
+
 def _beta(model: ArxModel, n: int) -> np.ndarray:
     """beta[j, i] = coefficient of q^-i in input j's polynomial, i = 0..n."""
     beta = np.zeros((model.n_inputs_, n + 1))

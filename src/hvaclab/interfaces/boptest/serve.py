@@ -141,7 +141,7 @@ def serve_in_thread(
     Examples
     --------
     >>> with serve_in_thread() as url:                      # doctest: +SKIP
-    ...     result = client.run(make(reference_id()), url)
+    ...     result = client.run(make(reference_id(), command_min=0.23), url)
     """
     host, port = check_address(host, port, allow_zero_port=True)
     app = app if app is not None else create_app()
