@@ -456,8 +456,8 @@ def test_the_study_period_gives_the_benchmark_energy(client, study_reference):
 def test_client_adapter_matches_the_benchmark_on_the_study_period(url, study_reference):
     expected, run = study_reference
     # pi-hysteresis samples every 60 s in the benchmark; the adapter drives it at that step.
-    result = adapter.run(make(reference_id(), command_min=0.23), url, scenario={"time_period": "study_48h"},
-                         step=60.0)  # fmt: skip
+    pi = make(reference_id(), command_min=0.23)  # the served unit's smallest command
+    result = adapter.run(pi, url, scenario={"time_period": "study_48h"}, step=60.0)
     got = result.kpis
     assert set(got) == set(KPI_UNITS)
     assert got["ener_tot"] * AREA == pytest.approx(expected.energy_elec, rel=1e-9)
