@@ -23,10 +23,10 @@ from hvaclab.errors import ConfigError
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import (
     Forecast,
+    ForecastSpec,
     NoisyForecast,
     PerfectForecast,
     PersistenceForecast,
-    forecast_provider,
     run_closed_loop,
 )
 from hvaclab.weather import tirana_2023_07
@@ -248,9 +248,9 @@ def test_noisy_forecast_rmse_grows_with_lead_time_and_is_seeded():
     b = NoisyForecast(weather, 0.5, seed=1)(0.0, 600.0, 10).temp_out
     np.testing.assert_array_equal(a, b)
     with pytest.raises(ConfigError):
-        forecast_provider("noisy:-1", weather)
+        ForecastSpec.parse("noisy:-1")
     with pytest.raises(ConfigError, match="unknown forecast"):
-        forecast_provider("oracle", weather)
+        ForecastSpec.parse("oracle")
 
 
 # --- tuning ----------------------------------------------------------------------------------

@@ -35,7 +35,7 @@ _PUBLIC = {
     "ComfortBand": "hvaclab.comfort",
     "Controller": "hvaclab.control.base",
     "Design": "hvaclab.design.records",
-    "ForecastSpec": "hvaclab.sim.scenario",
+    "ForecastSpec": "hvaclab.sim.forecast",
     "HeatPumpParams": "hvaclab.plant.heat_pump",
     "HouseParams": "hvaclab.plant.house",
     "Kpis": "hvaclab.bench.kpis",

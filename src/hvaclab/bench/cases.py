@@ -28,7 +28,8 @@ from hvaclab.control import reference_id, spec
 from hvaclab.io import HASH_DIGITS, settings_hash
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HouseParams
-from hvaclab.sim.scenario import ForecastSpec, Scenario
+from hvaclab.sim.forecast import ForecastSpec
+from hvaclab.sim.scenario import Scenario
 from hvaclab.weather import Weather, load_weather
 from hvaclab.weather.synthetic import CLIMATES, synthetic_profile
 

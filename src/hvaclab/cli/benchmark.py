@@ -118,7 +118,7 @@ def benchmark(
     from hvaclab.plant.house import HouseParams, house_preset
     from hvaclab.ranges import check_resample, check_step, check_warmup
     from hvaclab.report.files import EarlyFiles, start_figure_worker, write_benchmark
-    from hvaclab.sim.scenario import ForecastSpec
+    from hvaclab.sim.forecast import ForecastSpec
     from hvaclab.weather import load_weather
 
     # Every input is checked before any work starts or any file is written.

@@ -94,7 +94,7 @@ def run(
     )
     from hvaclab.ident.excitation import SIGNALS
     from hvaclab.plant.plant import Plant
-    from hvaclab.sim import forecast_provider
+    from hvaclab.sim import ForecastSpec
     from hvaclab.weather import load_weather
 
     # Every input is checked before the unit is contacted, and the unit is probed (read only)
@@ -120,7 +120,7 @@ def run(
         raise ConfigError("--chamber and --chamber-map go together")
     band = comfort_definition(comfort) if comfort is not None else default_band()
     wx = load_weather(weather, start=start, hours=hours)
-    provider = forecast_provider(forecast, wx)
+    provider = ForecastSpec.parse(forecast).provider(wx)
     cmap = load_chamber_map(chamber_map) if chamber_map is not None else None
     chamber_where = parse_address(chamber) if chamber is not None else None
     chamber_unit = None

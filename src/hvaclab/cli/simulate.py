@@ -80,7 +80,8 @@ def simulate(
     from hvaclab.errors import CommandError
     from hvaclab.plant.plant import check_command
     from hvaclab.ranges import check_step
-    from hvaclab.sim.scenario import ForecastSpec, Scenario
+    from hvaclab.sim.forecast import ForecastSpec
+    from hvaclab.sim.scenario import Scenario
     from hvaclab.units import SECONDS_PER_HOUR
     from hvaclab.weather import load_weather
 

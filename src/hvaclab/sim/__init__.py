@@ -4,10 +4,10 @@ from hvaclab.sim.closed_loop import ClosedLoop, ClosedLoopResult, run_closed_loo
 from hvaclab.sim.forecast import (
     Forecast,
     ForecastProvider,
+    ForecastSpec,
     NoisyForecast,
     PerfectForecast,
     PersistenceForecast,
-    forecast_provider,
 )
 
 __all__ = [
@@ -15,9 +15,9 @@ __all__ = [
     "ClosedLoopResult",
     "Forecast",
     "ForecastProvider",
+    "ForecastSpec",
     "NoisyForecast",
     "PerfectForecast",
     "PersistenceForecast",
-    "forecast_provider",
     "run_closed_loop",
 ]

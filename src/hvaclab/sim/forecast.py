@@ -16,10 +16,13 @@ Laplace errors, on hourly points, with the parameters BOPTEST fitted for its thr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from hvaclab.errors import ConfigError
+from hvaclab.ranges import is_number
+from hvaclab.weather import Weather
 from hvaclab.weather.forecast import Forecast
 
 #: Correlation time of forecast errors along the lead time (a weather forecast's error grows
@@ -252,33 +255,64 @@ def boptest_solar_forecast(truth: np.ndarray, level: str, seed: int | None) -> n
     return np.clip(mean_filter(values), 0.2 * truth, 2.0 * truth)
 
 
-def forecast_provider(spec: str, weather, *, seed: int | None = 0) -> ForecastProvider:
-    """
-    A provider from its command-line spelling.
+#: The forecasts a scenario can give its controllers.
+FORECAST_KINDS = ("perfect", "persistence", "noisy")
 
-    Parameters
-    ----------
-    spec : str
-        ``"perfect"``, ``"persistence"`` or ``"noisy:RMSE"`` (RMSE in K, e.g. ``"noisy:0.5"``).
-    weather : Weather
-        The true weather.
-    seed : int, optional
-        Seed for ``noisy``.
 
-    Returns
-    -------
-    ForecastProvider
-    """
-    if spec == "perfect":
-        return PerfectForecast(weather)
-    if spec == "persistence":
-        return PersistenceForecast(weather)
-    if spec.startswith("noisy:"):
-        try:
-            rmse = float(spec.split(":", 1)[1])
-        except ValueError:
+@dataclass(frozen=True)
+class ForecastSpec:
+    """Which forecast the controllers get (:mod:`hvaclab.sim.forecast`)."""
+
+    kind: str = "perfect"
+    """``"perfect"`` (the weather itself), ``"persistence"`` (now, held) or ``"noisy"``."""
+    rmse: float = 0.0
+    """RMSE of the noisy forecast's temperature error far ahead; ``noisy`` only. [K]"""
+
+    def __post_init__(self) -> None:
+        if self.kind not in FORECAST_KINDS:
             raise ConfigError(
-                f"forecast {spec!r}: the RMSE after 'noisy:' is not a number"
-            ) from None
-        return NoisyForecast(weather, rmse, seed=seed)
-    raise ConfigError(f"unknown forecast {spec!r}; expected perfect, persistence or noisy:RMSE")
+                f"unknown forecast {self.kind!r}; expected one of {', '.join(FORECAST_KINDS)}"
+            )
+        rmse = self.rmse
+        if not (is_number(rmse) and 0.0 <= rmse <= NOISY_RMSE_MAX):
+            raise ConfigError(f"forecast RMSE {rmse!r} K is outside 0..{NOISY_RMSE_MAX:g} K")
+        if self.kind != "noisy" and rmse != 0.0:
+            raise ConfigError(f"a {self.kind} forecast has no error; got rmse = {rmse:g} K")
+        object.__setattr__(self, "rmse", float(rmse))
+
+    @classmethod
+    def parse(cls, text: str) -> ForecastSpec:
+        """
+        From its command-line spelling: ``perfect``, ``persistence`` or ``noisy:RMSE``.
+
+        Raises
+        ------
+        ConfigError
+            Naming the spelling and what was expected.
+        """
+        if text in ("perfect", "persistence"):
+            return cls(text)
+        if isinstance(text, str) and text.startswith("noisy:"):
+            try:
+                rmse = float(text.split(":", 1)[1])
+            except ValueError:
+                raise ConfigError(
+                    f"forecast {text!r}: the RMSE after 'noisy:' is not a number"
+                ) from None
+            return cls("noisy", rmse)
+        raise ConfigError(
+            f"unknown forecast {text!r}; expected perfect, persistence or noisy:RMSE"
+        )
+
+    @property
+    def label(self) -> str:
+        """The spelling :meth:`parse` reads (and results record)."""
+        return f"noisy:{self.rmse!r}" if self.kind == "noisy" else self.kind
+
+    def provider(self, weather: Weather, seed: int | None = 0) -> ForecastProvider:
+        """The provider of this forecast of ``weather`` (seeded with ``seed``)."""
+        if self.kind == "perfect":
+            return PerfectForecast(weather)
+        if self.kind == "persistence":
+            return PersistenceForecast(weather)
+        return NoisyForecast(weather, self.rmse, seed=seed)

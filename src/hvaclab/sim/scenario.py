@@ -22,85 +22,17 @@ from hvaclab.plant.fingerprint import fingerprint
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HouseParams
 from hvaclab.plant.plant import Plant
-from hvaclab.ranges import check_step, check_warmup, is_number
-from hvaclab.sim.forecast import (
-    NOISY_RMSE_MAX,
-    ForecastProvider,
-    NoisyForecast,
-    PerfectForecast,
-    PersistenceForecast,
-)
+from hvaclab.ranges import check_step, check_warmup
+from hvaclab.sim.forecast import ForecastProvider, ForecastSpec
 from hvaclab.units import SECONDS_PER_HOUR
 from hvaclab.weather import Weather, tirana_2023_07
 from hvaclab.weather.core import with_warmup
 
-__all__ = ["FORECAST_KINDS", "WARMUP_HOURS", "ForecastSpec", "Scenario"]
+__all__ = ["WARMUP_HOURS", "Scenario"]
 
 #: Default warm-up before the period, run with the same controller, outside the KPIs
 #: (BOPTEST runs a warm-up before its test periods). [h]
 WARMUP_HOURS = 24.0
-
-#: The forecasts a scenario can give its controllers.
-FORECAST_KINDS = ("perfect", "persistence", "noisy")
-
-
-@dataclass(frozen=True)
-class ForecastSpec:
-    """Which forecast the controllers get (:mod:`hvaclab.sim.forecast`)."""
-
-    kind: str = "perfect"
-    """``"perfect"`` (the weather itself), ``"persistence"`` (now, held) or ``"noisy"``."""
-    rmse: float = 0.0
-    """RMSE of the noisy forecast's temperature error far ahead; ``noisy`` only. [K]"""
-
-    def __post_init__(self) -> None:
-        if self.kind not in FORECAST_KINDS:
-            raise ConfigError(
-                f"unknown forecast {self.kind!r}; expected one of {', '.join(FORECAST_KINDS)}"
-            )
-        rmse = self.rmse
-        if not (is_number(rmse) and 0.0 <= rmse <= NOISY_RMSE_MAX):
-            raise ConfigError(f"forecast RMSE {rmse!r} K is outside 0..{NOISY_RMSE_MAX:g} K")
-        if self.kind != "noisy" and rmse != 0.0:
-            raise ConfigError(f"a {self.kind} forecast has no error; got rmse = {rmse:g} K")
-        object.__setattr__(self, "rmse", float(rmse))
-
-    @classmethod
-    def parse(cls, text: str) -> ForecastSpec:
-        """
-        From its command-line spelling: ``perfect``, ``persistence`` or ``noisy:RMSE``.
-
-        Raises
-        ------
-        ConfigError
-            Naming the spelling and what was expected.
-        """
-        if text in ("perfect", "persistence"):
-            return cls(text)
-        if isinstance(text, str) and text.startswith("noisy:"):
-            try:
-                rmse = float(text.split(":", 1)[1])
-            except ValueError:
-                raise ConfigError(
-                    f"forecast {text!r}: the RMSE after 'noisy:' is not a number"
-                ) from None
-            return cls("noisy", rmse)
-        raise ConfigError(
-            f"unknown forecast {text!r}; expected perfect, persistence or noisy:RMSE"
-        )
-
-    @property
-    def label(self) -> str:
-        """The spelling :meth:`parse` reads (and results record)."""
-        return f"noisy:{self.rmse!r}" if self.kind == "noisy" else self.kind
-
-    def provider(self, weather: Weather, seed: int | None = 0) -> ForecastProvider:
-        """The provider of this forecast of ``weather`` (seeded with ``seed``)."""
-        if self.kind == "perfect":
-            return PerfectForecast(weather)
-        if self.kind == "persistence":
-            return PersistenceForecast(weather)
-        return NoisyForecast(weather, self.rmse, seed=seed)
 
 
 @dataclass(frozen=True, eq=False)
