@@ -145,8 +145,9 @@ class BenchmarkResult:
     """Each controller's effective settings
     (:func:`~hvaclab.bench.provenance.controller_settings`)."""
     monthly: dict[str, pd.DataFrame] = field(default_factory=dict)
-    """A long run's KPIs month by month, per controller id (:func:`~hvaclab.bench.season.
-    monthly`); empty for runs of :data:`~hvaclab.bench.season.LONG_RUN_HOURS` or less."""
+    """A long run's KPIs month by month, per controller id
+    (:func:`~hvaclab.bench.season.monthly`); empty for runs of
+    :data:`~hvaclab.bench.season.LONG_RUN_HOURS` or less."""
     weekly: dict[str, pd.Series] = field(default_factory=dict)
     """A long run's electrical energy per whole week, per controller id. [kWh]"""
     resample_step: float | None = None

@@ -460,7 +460,9 @@ class Emulator:
 
 class EmulatorThread:
     """
-    An :class:`Emulator` serving from a background thread (tests, notebooks)::
+    An :class:`Emulator` serving from a background thread (tests, notebooks).
+
+    It is a context manager::
 
         with EmulatorThread(Emulator(speedup=100, hold=True), port=5020) as emu:
             ...                        # talk to 127.0.0.1:5020

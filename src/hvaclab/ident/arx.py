@@ -113,11 +113,11 @@ class ArxModel:
     b_ : list of ndarray
         Per input, :math:`b_{j,1} \dots b_{j,n_b}` multiplying :math:`u_j(t-n_k) \dots
         u_j(t-n_k-n_b+1)`. [unit of y / unit of u_j]
-    theta_ : ndarray, shape (n_params_,)
+    theta_ : ndarray, shape (``n_params_``,)
         All parameters in the order ``a_`` then each ``b_[j]``.
-    param_cov_ : ndarray, shape (n_params_, n_params_)
+    param_cov_ : ndarray, shape (``n_params_``, ``n_params_``)
         Covariance of ``theta_``, :math:`\hat\sigma^2 (\Phi^\top\Phi)^{-1}`, from the R factor.
-    param_std_ : ndarray, shape (n_params_,)
+    param_std_ : ndarray, shape (``n_params_``,)
         Standard errors of ``theta_``.
     noise_variance_ : float
         :math:`\hat\sigma^2 = \sum e^2 / (N - d)`, the unbiased residual variance. [unit of y²]

@@ -78,11 +78,11 @@ from hvaclab.weather.profiles import (
 YEAR = 2023
 #: Name of the synthetic year (``Weather.name``).
 NAME = "tirana-2023-synthetic"
-#: Monthly mean daily minimum and maximum temperature, January to December [1]_ (December's
-#: maximum from [2]_). [°C]
+#: Monthly mean daily minimum and maximum temperature, January to December (the module's
+#: reference [1]; December's maximum from its reference [2]). [°C]
 TEMP_MIN_NORMALS = (1.7, 2.9, 5.6, 8.7, 12.7, 16.8, 18.6, 18.4, 15.0, 10.8, 7.0, 3.2)
 TEMP_MAX_NORMALS = (12.5, 13.8, 17.0, 20.5, 24.8, 29.3, 32.0, 32.7, 28.1, 23.4, 18.3, 13.0)
-#: Mean monthly sunshine hours, January to December [2]_. [h]
+#: Mean monthly sunshine hours, January to December (the module's reference [2]). [h]
 SUNSHINE_HOURS = (
     127.1,
     124.3,
