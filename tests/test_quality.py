@@ -10,6 +10,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# What ruff checks: the package, its tests and benchmarks, the guides' example code, and the
+# documentation site's configuration and gallery scripts (which run when the site builds).
+RUFF_PATHS = ("src", "tests", "benchmarks", "docs/examples", "docs/conf.py", "docs/gallery")
 
 
 def _run(*command: str) -> subprocess.CompletedProcess:
@@ -28,11 +31,11 @@ def _check(result: subprocess.CompletedProcess) -> None:
 
 
 def test_ruff_finds_nothing():
-    _check(_run("ruff", "check", "src", "tests", "benchmarks", "docs/examples"))
+    _check(_run("ruff", "check", *RUFF_PATHS))
 
 
 def test_ruff_format_changes_nothing():
-    _check(_run("ruff", "format", "--check", "src", "tests", "benchmarks", "docs/examples"))
+    _check(_run("ruff", "format", "--check", *RUFF_PATHS))
 
 
 def test_mypy_finds_no_error_in_the_package():
