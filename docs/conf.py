@@ -73,7 +73,6 @@ autosummary_imported_members = False
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types, and the units
-autodoc_class_signature = "separated"
 add_module_names = False
 
 numpydoc_show_class_members = False  # autodoc lists the members; numpydoc would list them twice
@@ -126,6 +125,9 @@ sphinx_gallery_conf = {
     "image_scrapers": ("matplotlib",),
     "matplotlib_animations": False,
     "remove_config_comments": True,
+    # A cell's last value is shown when it is a table (a DataFrame's HTML), not as the repr of
+    # the Axes that the plotting functions return.
+    "capture_repr": ("_repr_html_",),
     "doc_module": ("hvaclab",),
     # Link each name to the module that defines it, where the API reference documents it.
     "prefer_full_module": {r"hvaclab"},
