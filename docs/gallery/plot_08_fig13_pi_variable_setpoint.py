@@ -9,32 +9,22 @@ The run below uses the benchmark's conditions; :func:`hvaclab.bench.benchmark.ru
 runs all the controllers at once (Table 4).
 """
 
-from hvaclab.bench.benchmark import WARMUP_HOURS
-from hvaclab.bench.kpis import kpis
-from hvaclab.comfort import default_band
-from hvaclab.control import make, spec
-from hvaclab.plant.plant import Plant
-from hvaclab.report.figures import plot_plant_run
-from hvaclab.sim import run_closed_loop
-from hvaclab.units import SECONDS_PER_HOUR
-from hvaclab.weather import tirana_2023_07
-from hvaclab.weather.core import with_warmup
+from hvaclab import Scenario, run_case
+from hvaclab.control import spec
 
-# The benchmark's conditions: the bundled 48 h after a 24 h warm-up with the same controller
-# (the profile's first day repeated), perfect forecast, the study's comfort band (24-27 °C).
-weather, _ = with_warmup(tirana_2023_07(), WARMUP_HOURS)
-plant = Plant(weather=weather)
-band = default_band()
-controller = make("pi-variable-setpoint", band=band, command_min=plant.heat_pump.command_min)
-
-run = run_closed_loop(controller, plant).since(WARMUP_HOURS * SECONDS_PER_HOUR)
-plot_plant_run(run.plant, band=band, title="pi-variable-setpoint")
+# The benchmark's conditions (:class:`hvaclab.Scenario`'s defaults): the bundled 48 h after
+# a 24 h warm-up with the same controller (the profile's first day repeated), perfect
+# forecast, the study's comfort band (24-27 °C). :func:`hvaclab.run_case` builds the
+# controller for the scenario's plant (its model identified on it), runs and scores it.
+scenario = Scenario()
+case = run_case(scenario, "pi-variable-setpoint")
+case.plot()
 
 # %%
 # Its KPIs over the 48 h (:class:`~hvaclab.bench.kpis.Kpis`) beside the study's Table 4 row
 # (the study's power column looks mis-scaled against its cooling column: compare ratios).
 
-k = kpis(run.plant.timeseries, plant.dt, band, run.controller_log)
+k = case.kpis
 power, temp_in, cooling = spec("pi-variable-setpoint").study_table_4
 print(
     f"energy {k.energy_elec:.2f} kWh, discomfort {k.discomfort:.2f} K h, "

@@ -13,12 +13,12 @@ a perfect forecast, and computes their KPIs. It is ``hvaclab benchmark`` without
 
 import pandas as pd
 
-from hvaclab.bench.benchmark import run_benchmark, study_table_4
-from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, recommend
+import hvaclab
+from hvaclab.bench.benchmark import study_table_4
+from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT
 from hvaclab.control import reference_id
-from hvaclab.report.figures import plot_comparison
 
-result = run_benchmark()
+result = hvaclab.run_benchmark(hvaclab.Scenario())  # the benchmark's default scenario
 table = result.kpi_table()
 
 # %%
@@ -59,11 +59,10 @@ ratios.round(2)
 # discomfort per 48 h.
 
 limit = result.comfort_limit(ACCEPTABLE_DISCOMFORT)
-print(f"recommended: {recommend(table, limit)} (discomfort limit {limit:g} K h)")
+print(f"recommended: {result.recommend()} (discomfort limit {limit:g} K h)")
 
 # %%
 # Fig. 17: the signed error of the indoor temperature against the 26 °C set-point over the
 # 48 h, the energy and the discomfort of each controller.
 
-tests = {cid: result.test_run(cid) for cid in result.runs}  # the warm-up left out
-plot_comparison(tests, table, setpoint=26.0)
+result.plot()  # each controller over the period, the warm-up left out

@@ -4,4 +4,5 @@ import sys
 
 from hvaclab.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not when a documentation build imports every module
+    sys.exit(main())

@@ -503,7 +503,7 @@ class ResidentialCoolingCase:
 
     def get_kpis(self) -> tuple[str, dict]:
         """
-        BOPTEST's core KPIs from ``start_time`` (:data:`~.kpis.KPI_UNITS`), over the whole
+        BOPTEST's core KPIs from ``start_time`` (:data:`~hvaclab.interfaces.boptest.kpis.KPI_UNITS`), over the whole
         test (:meth:`~.kpis.KpiAccumulator.totals`).
         """
         price = self.scenario["electricity_price"]
