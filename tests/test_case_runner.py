@@ -177,3 +177,30 @@ def test_only_the_design_stage_builds_registered_controllers():
         if lines:
             callers[str(path.relative_to(SRC))] = lines
     assert set(callers) == {"design/builder.py"}, callers
+
+
+def test_every_result_object_has_to_pandas_and_plot(cases):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hvaclab.bench.benchmark import BenchmarkResult
+    from hvaclab.ident.pipeline import IdentificationResult
+    from hvaclab.interfaces.boptest.client import BoptestRun
+    from hvaclab.plant.result import PlantResult
+    from hvaclab.sim import ClosedLoopResult
+
+    for cls in (PlantResult, ClosedLoopResult, hvaclab.CaseResult, BenchmarkResult,
+                IdentificationResult, BoptestRun):  # fmt: skip
+        assert callable(getattr(cls, "to_pandas", None)), cls.__name__
+        assert callable(getattr(cls, "plot", None)), cls.__name__
+    case = cases[reference_id()]
+    for result in (case, case.run, case.run.plant):
+        frame = result.to_pandas()
+        assert isinstance(frame, pd.DataFrame) and "temp_in" in frame and len(frame) > 0
+        assert result.plot() is not None
+        plt.close("all")
+    series = case.kpis.to_pandas()
+    assert series["energy_elec"] == case.kpis.energy_elec
+    assert series.attrs["units"]["energy_elec"] == "kWh"

@@ -56,6 +56,12 @@ class Kpis:
     solve_time_us_p50: float = _kpi("us", "median wall time of a controller call")
     solve_time_us_p99: float = _kpi("us", "99th percentile of the controller call time")
 
+    def to_pandas(self) -> pd.Series:
+        """The KPIs as a Series (index: the KPI names; ``attrs["units"]``: their units)."""
+        series = pd.Series(self.to_dict(), name="kpi")
+        series.attrs["units"] = dict(KPI_UNITS)
+        return series
+
     def to_dict(self) -> dict[str, float]:
         """The KPIs as a plain dict (for JSON, CSV and the results store)."""
         out: dict[str, float] = {}

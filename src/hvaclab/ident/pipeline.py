@@ -50,6 +50,18 @@ class IdentificationResult:
         """[s]"""
         return self.system.sample_time
 
+    def to_pandas(self) -> pd.DataFrame:
+        """The study's Table 2: every structure and output with its criteria and FITs
+        (:attr:`table`, a copy)."""
+        return self.table.copy()
+
+    def plot(self, ax=None):
+        """The order-search criteria of every structure (the study's Figs. 5-6); returns the
+        Axes (:func:`hvaclab.report.figures.plot_order_criteria`)."""
+        from hvaclab.report.figures import plot_order_criteria
+
+        return plot_order_criteria(self.table, ax=ax)
+
     def poles(self) -> dict[str, np.ndarray]:
         """The poles of each output's model (roots of its A polynomial)."""
         return {name: model.poles_ for name, model in self.models.items()}

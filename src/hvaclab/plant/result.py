@@ -158,8 +158,8 @@ class PlantResult:
             "grid_exits": self.grid_exits,
         }
 
-    def to_frame(self) -> pd.DataFrame:
-        """The time series (a copy)."""
+    def to_pandas(self) -> pd.DataFrame:
+        """The time series (a copy): one row per plant step, columns from the glossary."""
         return self.timeseries.copy()
 
     def plot(self, ax=None):

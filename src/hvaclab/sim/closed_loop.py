@@ -59,6 +59,17 @@ class ClosedLoopResult:
         part = log[keep].set_axis(pd.Index(log.index.to_numpy()[keep] - seconds, name="time"))
         return dataclasses.replace(self, plant=self.plant.since(seconds), controller_log=part)
 
+    def to_pandas(self) -> pd.DataFrame:
+        """:attr:`timeseries`: the plant's series with the controller's signals."""
+        return self.timeseries
+
+    def plot(self, ax=None, band=None):
+        """The run figure (temperatures and band, command and speed, powers); returns the
+        Axes (:func:`hvaclab.report.figures.plot_plant_run`)."""
+        from hvaclab.report.figures import plot_plant_run
+
+        return plot_plant_run(self.plant, ax=ax, band=band, title=self.controller)
+
     @property
     def timeseries(self) -> pd.DataFrame:
         """The plant time series with the controller's signals held over their periods."""

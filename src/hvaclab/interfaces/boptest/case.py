@@ -503,8 +503,10 @@ class ResidentialCoolingCase:
 
     def get_kpis(self) -> tuple[str, dict]:
         """
-        BOPTEST's core KPIs from ``start_time`` (:data:`~hvaclab.interfaces.boptest.kpis.KPI_UNITS`), over the whole
-        test (:meth:`~.kpis.KpiAccumulator.totals`).
+        BOPTEST's core KPIs from ``start_time``, over the whole test.
+
+        The KPIs are those of :data:`~hvaclab.interfaces.boptest.kpis.KPI_UNITS`
+        (:meth:`~hvaclab.interfaces.boptest.kpis.KpiAccumulator.totals`).
         """
         price = self.scenario["electricity_price"]
         return "Queried KPIs successfully.", self._kpis.totals(self._window, price)

@@ -89,9 +89,26 @@ class BoptestRun:
     step: float
     """Control step. [s]"""
 
-    def to_frame(self) -> pd.DataFrame:
-        """The time series (a copy)."""
+    def to_pandas(self) -> pd.DataFrame:
+        """The time series (a copy): a row per control step."""
         return self.timeseries.copy()
+
+    def plot(self, ax=None):
+        """Indoor and outdoor temperature and the command over the test; returns the Axes."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(2, 1, sharex=True, figsize=(10, 5))
+        ts = self.timeseries
+        hours = ts.index.to_numpy() / 3600.0
+        ax[0].plot(hours, ts["temp_in"], label="indoor")
+        ax[0].plot(hours, ts["temp_out"], label="outdoor")
+        ax[0].set_ylabel("temperature [°C]")
+        ax[0].legend()
+        ax[1].step(hours, ts["command"], where="post")
+        ax[1].set_ylabel("command [-]")
+        ax[1].set_xlabel("time [h]")
+        return ax
 
 
 class _Http:
