@@ -15,6 +15,7 @@ from hvaclab.units import SECONDS_PER_HOUR
 
 __all__ = [
     "WARMUP_MAX_HOURS",
+    "check_finite",
     "check_number",
     "check_positive",
     "check_resample",
@@ -75,11 +76,16 @@ def check_number(
     return v
 
 
-def check_positive(name: str, value: object, *, allow_zero: bool = False) -> float:
-    """A positive (or non-negative) finite setting, as float."""
+def check_finite(name: str, value: object) -> float:
+    """A finite number (not a bool), as float: ``"<name> must be a finite number, got ..."``."""
     if not is_number(value):
         raise ConfigError(f"{name} must be a finite number, got {value!r}")
-    v = float(value)  # type: ignore[arg-type]
+    return float(value)  # type: ignore[arg-type]
+
+
+def check_positive(name: str, value: object, *, allow_zero: bool = False) -> float:
+    """A positive (or non-negative) finite setting, as float."""
+    v = check_finite(name, value)
     if v < 0.0 or (v == 0.0 and not allow_zero):
         raise ConfigError(
             f"{name} must be {'non-negative' if allow_zero else 'positive'}, got {value}"

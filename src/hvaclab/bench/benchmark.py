@@ -223,22 +223,6 @@ def attributable_discomfort(hot: float, cold: float, free_cold: float) -> float:
     return hot + max(0.0, cold - free_cold)
 
 
-def parse_controllers(text: str | None) -> tuple[str, ...]:
-    """``"id1,id2"`` -> ids, checked against the registry (default: all registered)."""
-    if text is None or text.strip() == "":
-        return default_controllers()
-    ids = tuple(s.strip() for s in text.split(",") if s.strip())
-    unknown = [i for i in ids if i not in registered()]
-    if unknown:
-        raise ConfigError(
-            f"unknown controller(s) {', '.join(unknown)}; expected ids from "
-            f"{', '.join(registered())}"
-        )
-    if len(set(ids)) != len(ids):
-        raise ConfigError(f"controller list {text!r} names an id twice")
-    return ids
-
-
 def run_benchmark(
     scenario: Scenario | None = None,
     controllers: Sequence[str] | None = None,

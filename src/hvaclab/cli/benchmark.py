@@ -108,7 +108,7 @@ def benchmark(
     """
     from rich.progress import Progress
 
-    from hvaclab.bench.benchmark import parse_controllers, run_benchmark
+    from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.bench.config import BenchmarkConfig, load_config
     from hvaclab.bench.sensitivity import ranking_sensitivity
     from hvaclab.comfort import comfort_definition
@@ -306,3 +306,21 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         )
     )
     return console
+
+
+def parse_controllers(text: str | None) -> tuple[str, ...]:
+    """``"id1,id2"`` -> ids, checked against the registry (default: all registered)."""
+    from hvaclab.control import registered
+
+    if text is None or text.strip() == "":
+        return registered()
+    ids = tuple(s.strip() for s in text.split(",") if s.strip())
+    unknown = [i for i in ids if i not in registered()]
+    if unknown:
+        raise ConfigError(
+            f"unknown controller(s) {', '.join(unknown)}; expected ids from "
+            f"{', '.join(registered())}"
+        )
+    if len(set(ids)) != len(ids):
+        raise ConfigError(f"controller list {text!r} names an id twice")
+    return ids

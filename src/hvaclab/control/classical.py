@@ -10,7 +10,7 @@ import math
 from hvaclab.comfort import default_band
 from hvaclab.control.base import ComfortBand, Controller
 from hvaclab.errors import ConfigError
-from hvaclab.ranges import check_positive
+from hvaclab.ranges import check_positive, is_number
 
 #: PI gains tuned on the default plant by SIMC with a 600 s closed-loop time constant
 #: (:func:`hvaclab.design.tune_pi`: step 0.5 -> 0.7 at 35 °C, FOPDT fit over the first
@@ -27,7 +27,7 @@ def band_setpoint(setpoint: float | None, band: ComfortBand, hysteresis: float) 
     (the unit then switches on at the upper limit). [°C]
     """
     value = band.upper - hysteresis if setpoint is None else setpoint
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_number(value):
         raise ConfigError(f"setpoint {value!r} °C must be a finite number")
     if not 10.0 <= value <= 35.0:
         raise ConfigError(f"setpoint {value:g} °C is outside 10..35 °C")

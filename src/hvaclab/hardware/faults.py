@@ -35,6 +35,7 @@ from typing import Any
 
 from hvaclab.errors import ConfigError
 from hvaclab.io import read_toml
+from hvaclab.ranges import is_number
 
 #: Sensors that noise and quantisation apply to, with their units.
 SENSORS = {"temp_in": "K", "rel_hum_in": "%", "temp_out": "K", "power_elec": "W"}
@@ -77,8 +78,7 @@ class Faults:
 
 
 def _positive(value: Any, where: str, *, allow_zero: bool = True) -> float:
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or value < 0.0 or (value == 0.0 and not allow_zero):
+    if not is_number(value) or value < 0.0 or (value == 0.0 and not allow_zero):
         raise ConfigError(f"{where} = {value!r} must be a non-negative number")
     return float(value)
 

@@ -36,6 +36,7 @@ from typing import Any
 
 from hvaclab.errors import ConfigError
 from hvaclab.io import read_toml
+from hvaclab.ranges import check_finite
 
 #: Register types: (smallest raw value, largest raw value, number of 16-bit registers).
 TYPES: dict[str, tuple[int, int, int]] = {
@@ -206,9 +207,7 @@ def emulator_map_path() -> Path:
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{where} must be a finite number, got {value!r}")
-    return float(value)
+    return check_finite(where, value)
 
 
 def _register(name: str, values: Any, where: str) -> Register:

@@ -44,6 +44,7 @@ from hvaclab.comfort import ComfortBand
 from hvaclab.errors import CommandError, ConfigError
 from hvaclab.observation import Observation
 from hvaclab.plant.state import PlantState
+from hvaclab.ranges import is_number
 from hvaclab.sim import ClosedLoop
 from hvaclab.sim.scenario import Scenario
 from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
@@ -282,7 +283,7 @@ class ResidentialCoolingEnv(gymnasium.Env):
 
 
 def _non_negative(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_number(value):
         raise ConfigError(f"{name} = {value!r} must be a finite number")
     if value < 0.0:
         raise ConfigError(f"{name} = {value!r} must be non-negative")

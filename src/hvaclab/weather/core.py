@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.errors import ConfigError, WeatherError
-from hvaclab.ranges import WARMUP_MAX_HOURS
+from hvaclab.ranges import WARMUP_MAX_HOURS, is_number
 from hvaclab.units import SECONDS_PER_HOUR
 
 #: Columns of :attr:`Weather.data`, each with the unit fixed by the glossary.
@@ -398,7 +398,7 @@ def with_warmup(
         For a negative, non-finite or too long warm-up, or one that is not a whole number of
         the data's steps.
     """
-    if isinstance(hours, bool) or not isinstance(hours, int | float) or not math.isfinite(hours):
+    if not is_number(hours):
         raise ConfigError(f"warm-up {hours!r} h must be a finite number of hours")
     if not 0.0 <= hours <= WARMUP_MAX_HOURS:
         raise ConfigError(f"warm-up {hours:g} h is outside 0..{WARMUP_MAX_HOURS:g} h")

@@ -33,6 +33,7 @@ import pandas as pd
 
 from hvaclab.errors import ConfigError, HvaclabError
 from hvaclab.observation import Observation
+from hvaclab.ranges import is_number
 from hvaclab.sim import Forecast
 from hvaclab.units import KELVIN
 
@@ -188,7 +189,7 @@ def _value(y: dict, name: str | None, default: float) -> float:
     if name is None or name not in y:
         return default
     value = y[name]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_number(value):
         raise BoptestError(f"measurement {name} = {value!r} is not a finite number")
     return float(value)
 
