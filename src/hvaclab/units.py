@@ -49,8 +49,3 @@ COLUMN_UNITS: dict[str, str] = {
     "temp_evap": "°C",
     "temp_cond": "°C",
 }
-
-
-def kwh(joules: float) -> float:
-    """Joules to kilowatt-hours. [kWh]"""
-    return joules / JOULES_PER_KWH

@@ -155,12 +155,6 @@ class Emulator:
             return self._sim0
         return self._sim0 + self.speedup * (_time.monotonic() - self._wall0)
 
-    def sim_at(self, wall_monotonic: float) -> float:
-        """The simulated time at a ``time.monotonic()`` instant (reports and tests). [s]"""
-        if not self._started:
-            return self._sim0
-        return self._sim0 + self.speedup * (wall_monotonic - self._wall0)
-
     @property
     def clock(self) -> float:
         """The clock as the registers show it (whole seconds, never past the plant). [s]"""

@@ -146,38 +146,6 @@ def _longest_complete(data: pd.DataFrame, sample_time: float) -> pd.DataFrame:
     return out
 
 
-def log_samples(
-    readings: pd.DataFrame, sample_time: float = 600.0, *, weather=None
-) -> pd.DataFrame:
-    """
-    A log's readings as identification data (the module's docstring says how).
-
-    Parameters
-    ----------
-    readings : DataFrame
-        The log's ``readings`` (:func:`~hvaclab.hardware.log.read_log`).
-    sample_time : float, default 600
-        [s]
-    weather : Weather, optional
-        Outdoor temperature where the log has none (the run's profile).
-
-    Returns
-    -------
-    DataFrame
-        Index time [s] (the unit's clock); columns :data:`~hvaclab.ident.excitation.INPUTS`
-        and :data:`MEASURED`: the longest stretch of complete samples.
-
-    Raises
-    ------
-    DataError
-        Fewer than :data:`MIN_SAMPLES` consecutive complete samples.
-    """
-    if readings.empty:
-        raise DataError("the log has no readings")
-    frame = _grid(readings, sample_time / 2.0)
-    return _longest_complete(_samples(frame, sample_time, weather), sample_time)
-
-
 def identify_measured(
     data: pd.DataFrame,
     *,
@@ -249,7 +217,7 @@ def virtual_samples(
     Parameters
     ----------
     unit : DataFrame
-        :func:`log_samples`' result.
+        The unit's samples (a log's longest stretch of complete samples).
     weather : Weather
         The run's profile; the log's clock is seconds from its start.
     sample_time : float, default 600
