@@ -87,7 +87,9 @@ class LogStore:
             )
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
-            self._db.executescript(_SCHEMA)
+            # Every table in one transaction: a reader sees the whole schema or none of it
+            # (in autocommit mode each statement of a script would commit on its own).
+            self._db.executescript(f"BEGIN;\n{_SCHEMA}COMMIT;")
         except (sqlite3.Error, OSError) as exc:
             raise InputFileError(f"log {self.path} cannot be opened: {exc}") from None
         row = self._db.execute("SELECT MAX(time) FROM readings").fetchone()
@@ -221,6 +223,7 @@ def read_log(path: str | Path) -> dict[str, pd.DataFrame]:
     """
     db = _connect(path)
     try:
+        db.execute("BEGIN")  # one read transaction: every table from the same commit
         out = {
             "readings": pd.read_sql_query("SELECT * FROM readings ORDER BY time", db),
             "calls": pd.read_sql_query("SELECT * FROM calls ORDER BY time", db),
