@@ -128,9 +128,11 @@ TABLE_KEYS = ("name", "lower", "upper", "basis")
 
 def comfort_from_table(values: object, where: str = "[comfort]") -> ComfortBand:
     """
-    A comfort definition from a TOML table: ``name = "en16798-1-ii"``, or ``lower`` and
-    ``upper`` [°C] (each defaulting to the study's 24 and 27) and ``basis`` (``"air"``, the
-    default, or ``"operative"``). An empty table is the study's definition.
+    A comfort definition from a TOML table.
+
+    The table is ``name = "en16798-1-ii"``, or ``lower`` and ``upper`` [°C] (each defaulting to the
+    study's 24 and 27) and ``basis`` (``"air"``, the default, or ``"operative"``). An empty table
+    is the study's definition.
 
     Raises
     ------

@@ -1,6 +1,7 @@
 """
-File input and output shared by the command line and the API: atomic writes and the
-command-profile reader. No physics here.
+File input and output shared by the command line and the API.
+
+Atomic writes and the command-profile reader. No physics here.
 """
 
 from __future__ import annotations
@@ -70,9 +71,10 @@ def file_mode() -> int:
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """
-    A temporary path beside ``path`` for a writer that needs a file name (a figure); renamed
-    onto ``path`` when the block ends without error, removed otherwise. The file gets the
-    umask's permissions, as :func:`write_atomic`'s do.
+    A temporary path beside ``path`` for a writer that needs a file name (a figure).
+
+    It is renamed onto ``path`` when the block ends without error, removed otherwise. The file gets
+    the umask's permissions, as :func:`write_atomic`'s do.
     """
     path = Path(path)
     fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
@@ -91,8 +93,10 @@ MANIFEST = ".hvaclab-manifest.json"
 
 
 def _defer_sigint():
-    """Hold SIGINT back while a block runs (main thread only); returns a restore function
-    that re-raises a held interrupt as KeyboardInterrupt."""
+    """Hold SIGINT back while a block runs (main thread only).
+
+    Returns a restore function that re-raises a held interrupt as KeyboardInterrupt.
+    """
     import signal
     import threading
 
@@ -139,8 +143,10 @@ class OutputFolder:
         self.written: list[Path] = []
 
     def open(self) -> OutputFolder:
-        """Create the folder (and its parents) and the staging folder; an error names a folder
-        that cannot be written."""
+        """Create the folder (and its parents) and the staging folder.
+
+        An error names a folder that cannot be written.
+        """
         out = self.out
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out} exists and is not a folder")
@@ -172,8 +178,9 @@ class OutputFolder:
 
     def commit(self, last: str | None = None) -> list[Path]:
         """
-        Move the staged files into the folder (``last`` after the others), remove this
-        command's stale files, write the manifest.
+        Move the staged files into the folder, remove stale files, write the manifest.
+
+        ``last`` is moved after the others; the stale files are this command's.
 
         Returns
         -------
@@ -211,8 +218,10 @@ class OutputFolder:
         return list(self.written)
 
     def close(self) -> None:
-        """Remove the staging folder (and the output folder if this run created it and
-        nothing is in it)."""
+        """Remove the staging folder.
+
+        The output folder too, if this run created it and nothing is in it.
+        """
         import shutil
 
         if self.staging != self.out:

@@ -90,8 +90,10 @@ def _run_pickled(job: bytes) -> Any:
 
 class Background:
     """
-    Jobs run by a forked worker process while this process goes on: a benchmark draws each
-    controller's figure and writes its time series while the next controller runs.
+    Jobs run by a forked worker process while this process goes on.
+
+    A benchmark draws each controller's figure and writes its time series while the next controller
+    runs.
 
     A context manager. :meth:`submit` queues a job (a module-level function and its arguments,
     pickled to the worker); the worker takes them in order, one at a time. :meth:`wait` runs
@@ -136,8 +138,11 @@ class Background:
         self._feed()
 
     def _feed(self, done: Future | None = None) -> None:
-        """Hand queued jobs to free workers (also each job's done-callback). A pool that can no
-        longer take jobs (its worker died) leaves the rest to this process, at :meth:`wait`."""
+        """Hand queued jobs to free workers (also each job's done-callback).
+
+        A pool that can no longer take jobs (its worker died) leaves the rest to this process, at
+        :meth:`wait`.
+        """
         started = []
         with self._lock:
             if done is not None:
@@ -173,9 +178,10 @@ class Background:
 
     def wait(self, here: bool = True) -> list[Any]:
         """
-        The results of every job submitted, in order, once all have ended; the first job
-        (in order) that failed raises its error here (a job whose worker died: the pool's
-        ``BrokenProcessPool``; the jobs queued behind it then run here).
+        The results of every job submitted, in order, once all have ended.
+
+        The first job (in order) that failed raises its error here (a job whose worker died: the
+        pool's ``BrokenProcessPool``; the jobs queued behind it then run here).
 
         Parameters
         ----------
@@ -210,9 +216,11 @@ class Background:
         return self
 
     def stop(self) -> None:
-        """Drop the jobs not started and wait for the running ones to end (also on leaving
-        the ``with`` block); their outcomes are dropped too, and jobs submitted afterwards run
-        here, at :meth:`wait`."""
+        """Drop the jobs not started and wait for the running ones to end.
+
+        Also on leaving the ``with`` block. Their outcomes are dropped too, and jobs submitted
+        afterwards run here, at :meth:`wait`.
+        """
         with self._lock:
             self._queue.clear()
             self._jobs, self._outcomes = [], {}

@@ -33,7 +33,7 @@ ZERO_CELSIUS = 273.15
 
 
 def pressure_at_altitude(altitude):
-    """
+    r"""
     Standard-atmosphere barometric pressure at an altitude.
 
     Parameters
@@ -48,7 +48,7 @@ def pressure_at_altitude(altitude):
 
     Notes
     -----
-    :math:`p = 101325 (1 - 2.25577\\cdot 10^{-5} z)^{5.2559}`, ASHRAE Fundamentals eq. (3).
+    :math:`p = 101325 (1 - 2.25577\cdot 10^{-5} z)^{5.2559}`, ASHRAE Fundamentals eq. (3).
     """
     return P_STANDARD * (1.0 - 2.25577e-5 * np.asarray(altitude, dtype=float)) ** 5.2559
 

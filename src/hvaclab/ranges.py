@@ -89,8 +89,9 @@ def check_positive(name: str, value: object, *, allow_zero: bool = False) -> flo
 
 def check_warmup(hours: float, dt: float) -> float:
     """
-    A warm-up length: a whole number of hours from 0 to 744 (so that every controller's
-    sampling grid, 60 or 600 s, runs on through it), and a whole number of plant steps.
+    A warm-up length: a whole number of hours from 0 to 744, and a whole number of plant steps.
+
+    Whole hours so that every controller's sampling grid, 60 or 600 s, runs on through it.
 
     Parameters
     ----------
@@ -118,8 +119,9 @@ def check_warmup(hours: float, dt: float) -> float:
 
 def check_step(dt: float, seconds: float, name: str = "--dt") -> float:
     """
-    A plant step: a number in (0, 600] s that divides the period into whole steps (a step
-    that does not would end the run early, silently).
+    A plant step: a number in (0, 600] s that divides the period into whole steps.
+
+    A step that does not would end the run early, silently.
 
     Parameters
     ----------

@@ -52,5 +52,5 @@ COLUMN_UNITS: dict[str, str] = {
 
 
 def kwh(joules: float) -> float:
-    """Joules to kilowatt-hours. [kWh]"""
+    """Joules to kilowatt-hours [kWh]."""
     return joules / JOULES_PER_KWH

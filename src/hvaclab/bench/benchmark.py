@@ -1,6 +1,7 @@
 """
-The benchmark: design the control models on the plant, run every controller on the same
-weather, and compute their KPIs.
+The benchmark: design the control models, run every controller, compute their KPIs.
+
+The models are designed on the plant, and every controller runs on the same weather.
 
 Which controllers need which model is the registry's business (:attr:`ControllerSpec.design`):
 the benchmark designs each named design once on the simulated plant and hands it to every
@@ -116,20 +117,23 @@ class BenchmarkResult:
 
     @property
     def warmup_hours(self) -> float:
-        """Warm-up run before the test window with the same controller, outside the KPIs. [h]"""
+        """Warm-up run before the test window with the same controller, outside the KPIs [h]."""
         return self.scenario.warmup_hours
 
     @property
     def warmup_weather(self) -> str:
-        """Where the warm-up's weather came from: ``"preceding data"``, ``"first day
-        repeated"`` or ``"none"``."""
+        """Where the warm-up's weather came from.
+
+        One of ``"preceding data"``, ``"first day repeated"`` or ``"none"``.
+        """
         return self.scenario.warmup_weather
 
     def recommend(self, max_discomfort: float = ACCEPTABLE_DISCOMFORT) -> str | None:
         """
-        The recommended controller: the least corrected energy among those within
-        ``max_discomfort`` of their own discomfort per 48 h of period
-        (:func:`~hvaclab.bench.ranking.recommend`); None if none is.
+        The recommended controller, or None if no controller is within the comfort limit.
+
+        It is the one with the least corrected energy among those within ``max_discomfort`` of
+        their own discomfort per 48 h of period (:func:`~hvaclab.bench.ranking.recommend`).
 
         Parameters
         ----------
@@ -139,8 +143,10 @@ class BenchmarkResult:
         return recommend(self.kpi_table(), self.comfort_limit(max_discomfort))
 
     def kpi_frame(self) -> pd.DataFrame:
-        """:meth:`kpi_table` as a DataFrame: a row per controller, a column per KPI, the units
-        in ``frame.attrs["units"]``."""
+        """:meth:`kpi_table` as a DataFrame: a row per controller, a column per KPI.
+
+        The units are in ``frame.attrs["units"]``.
+        """
         table = self.kpi_table()
         frame = pd.DataFrame.from_dict(table, orient="index")
         frame.index.name = "controller"
@@ -152,8 +158,10 @@ class BenchmarkResult:
         return self.kpi_frame()
 
     def plot(self, ax=None):
-        """Energy against discomfort of every controller (the benchmark's comparison figure);
-        returns the Figure."""
+        """Energy against discomfort of every controller; returns the Figure.
+
+        This is the benchmark's comparison figure.
+        """
         from hvaclab.report.figures import plot_comparison
 
         tests = {cid: self.test_run(cid) for cid in self.runs}
@@ -164,10 +172,12 @@ class BenchmarkResult:
         return self.runs[cid].since(self.warmup_hours * SECONDS_PER_HOUR)
 
     def kpi_table(self) -> dict[str, dict[str, float]]:
-        """KPIs per controller id as plain dicts (for JSON, CSV and the report), with the
-        end-state correction's ``energy_elec_corrected`` and its uncertainty, and the
-        discomfort the ranking counts (``discomfort_attributable``,
-        :func:`attributable_discomfort`)."""
+        """KPIs per controller id as plain dicts (for JSON, CSV and the report).
+
+        They include the end-state correction's ``energy_elec_corrected`` and its uncertainty, and
+        the discomfort the ranking counts (``discomfort_attributable``,
+        :func:`attributable_discomfort`).
+        """
         out = {}
         free_cold = self.free_floating.discomfort_cold if self.free_floating else None
         for cid, k in self.kpis.items():
@@ -187,18 +197,24 @@ class BenchmarkResult:
 
     @property
     def cold_without_cooling(self) -> bool:
-        """Whether the house falls below the band without cooling (then a controller's own
-        discomfort, ``discomfort_attributable``, is less than all of it)."""
+        """Whether the house falls below the band without cooling.
+
+        Then a controller's own discomfort, ``discomfort_attributable``, is less than all of it.
+        """
         return self.free_floating is not None and self.free_floating.discomfort_cold > 0.0
 
     def comfort_limit(self, max_discomfort: float) -> float:
-        """The recommendation's limit over this period: ``max_discomfort`` per 48 h
-        (:func:`~hvaclab.bench.ranking.comfort_limit`). [K h]"""
+        """The recommendation's limit over this period [K h].
+
+        It is ``max_discomfort`` per 48 h (:func:`~hvaclab.bench.ranking.comfort_limit`).
+        """
         return comfort_limit(max_discomfort, self.weather.duration / SECONDS_PER_HOUR)
 
     def models(self) -> dict[str, dict[str, Any]]:
-        """Provenance of each design: which plant it was designed on, and whether that is the
-        simulated plant (``kpis.json``'s ``models``)."""
+        """Provenance of each design (``kpis.json``'s ``models``).
+
+        Which plant each was designed on, and whether that is the simulated plant.
+        """
         out = {}
         for name, d in self.designs.items():
             record = d.provenance()
@@ -215,10 +231,12 @@ VERDICT_UNITS: dict[str, str] = {"discomfort_attributable": "K h"}
 
 def attributable_discomfort(hot: float, cold: float, free_cold: float) -> float:
     """
-    The discomfort a cooling controller answers for: all of it above the band, and below it
-    only what lies beyond the house's own without cooling (``free_cold``). A cooling-only unit
-    cannot warm the house: the cool nights of June and September, when the house floats below
-    the band with the unit off, are the house's, not the controller's. [K h]
+    The discomfort a cooling controller answers for [K h].
+
+    All of it above the band, and below it only what lies beyond the house's own without cooling
+    (``free_cold``). A cooling-only unit cannot warm the house: the cool nights of June and
+    September, when the house floats below the band with the unit off, are the house's, not the
+    controller's.
     """
     return hot + max(0.0, cold - free_cold)
 
@@ -289,7 +307,6 @@ def run_benchmark(
     -------
     BenchmarkResult
     """
-
     scenario = scenario if scenario is not None else Scenario()
     own = dict(settings or {})
     ids = tuple(controllers) if controllers is not None else default_controllers()

@@ -126,8 +126,10 @@ def _check_keys(table, allowed, where: str) -> None:
 
 
 def _params(cls, values: dict, where: str):
-    """A parameter dataclass (HouseParams, HeatPumpParams) from a table of changes to its
-    defaults, validated."""
+    """A parameter dataclass from a table of changes to its defaults, validated.
+
+    The dataclass is HouseParams or HeatPumpParams.
+    """
     fields = {f.name: f for f in dataclasses.fields(cls)}
     _check_keys(values, tuple(fields), where)
     defaults = cls()
@@ -396,7 +398,6 @@ def load_campaign(path) -> Campaign:
     ConfigError
         Invalid TOML, an unknown section or key, or a bad value.
     """
-
     path = Path(path)
     data = read_toml(path, "campaign file")
     return parse_campaign(data, str(path), path.resolve().parent)

@@ -55,14 +55,18 @@ class CaseResult:
         return self.run.since(self.scenario.warmup_seconds)
 
     def to_pandas(self) -> pd.DataFrame:
-        """The period's time series: the plant's at its step with the controller's signals
-        held over their periods (columns from the glossary; index [s] from the period's
-        start)."""
+        """The period's time series.
+
+        The plant's at its step, with the controller's signals held over their periods; columns
+        from the glossary, index [s] from the period's start.
+        """
         return self.test_run.timeseries
 
     def plot(self, ax=None):
-        """The period's run figure: indoor temperature and band, command, power (the
-        benchmark's run figure); returns the Figure."""
+        """The period's run figure; returns the Figure.
+
+        Indoor temperature and band, command and power, as in the benchmark's run figure.
+        """
         from hvaclab.report.figures import plot_plant_run
 
         return plot_plant_run(self.test_run.plant, band=self.scenario.band,

@@ -202,8 +202,10 @@ def scaled_heat_pump(params: HeatPumpParams, scale: float) -> HeatPumpParams:
 
 
 def _comfort_settings(band: ComfortBand) -> dict:
-    """The band's part of a case's canonical settings (an air band keeps its former form, so
-    case ids of existing stores do not change)."""
+    """The band's part of a case's canonical settings.
+
+    An air band keeps its former form, so case ids of existing stores do not change.
+    """
     out: dict = {"lower": band.lower, "upper": band.upper}
     if band.basis != "air":
         out["basis"] = band.basis
@@ -272,8 +274,10 @@ class Case:
 
     @cached_property
     def plant_key(self) -> str:
-        """Hash of what determines the plant (weather, house, unit, step): the
-        identification is shared by all cases with the same key."""
+        """Hash of what determines the plant: weather, house, unit, step.
+
+        The identification is shared by all cases with the same key.
+        """
         s = self.settings()
         keys = ("weather", "house", "heat_pump", "unit_scale", "dt", "warmup_hours")
         return settings_hash({k: s[k] for k in keys})

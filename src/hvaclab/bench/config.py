@@ -1,6 +1,8 @@
 """
-Benchmark settings from a TOML file, checked strictly: an unknown section or key, or a value
-out of range, is a :class:`~hvaclab.errors.ConfigError` naming it.
+Benchmark settings from a TOML file, checked strictly.
+
+An unknown section or key, or a value out of range, is a :class:`~hvaclab.errors.ConfigError`
+naming it.
 
 Example::
 
@@ -96,7 +98,6 @@ def load_config(path) -> BenchmarkConfig:
     ConfigError
         Invalid TOML, an unknown section or key, or a bad value.
     """
-
     path = Path(path)
     data = read_toml(path, "config file")
     unknown = sorted(set(data) - set(SECTIONS))

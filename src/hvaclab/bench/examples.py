@@ -1,6 +1,4 @@
-"""
-The built-in campaigns of ``hvaclab sweep --example [NAME]``: their TOML and their cases.
-"""
+"""The built-in campaigns of ``hvaclab sweep --example [NAME]``: their TOML and their cases."""
 
 from __future__ import annotations
 
@@ -59,9 +57,10 @@ def example_toml(kind: str = "48h") -> str:
 
 def example_campaign(kind: str = "48h") -> Campaign:
     """
-    The built-in campaign (:func:`example_toml`), ordered so that its first cases span the
-    controllers and the forecast errors (``--example --limit 6`` runs six controllers under
-    all three forecast errors, not six identical On-Off runs).
+    The built-in campaign (:func:`example_toml`), ordered so that its first cases differ.
+
+    They span the controllers and the forecast errors: ``--example --limit 6`` runs six controllers
+    under all three forecast errors, not six identical On-Off runs.
 
     Notes
     -----

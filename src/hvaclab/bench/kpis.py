@@ -101,8 +101,9 @@ def discomfort(temp_in, band: ComfortBand, dt: float) -> tuple[float, float]:
 
 def peak_demand(power_elec, dt: float, window: float = PEAK_WINDOW, times=None) -> float:
     """
-    Highest mean electrical demand over consecutive ``window``-second bins from the start
-    (BOPTEST's ``pele_tot`` before its division by the floor area).
+    Highest mean electrical demand over consecutive ``window``-second bins from the start.
+
+    This is BOPTEST's ``pele_tot`` before its division by the floor area.
 
     Parameters
     ----------
@@ -246,8 +247,9 @@ STARTS_PER_DAY_MAX = 48.0
 
 def short_cycling(starts: int, hours: float, controller: str = "the controller") -> str | None:
     """
-    A one-line warning when a run starts the compressor more than :data:`STARTS_PER_DAY_MAX`
-    times per day on average, else None.
+    A one-line warning when a run starts the compressor too often, else None.
+
+    Too often is more than :data:`STARTS_PER_DAY_MAX` times per day on average.
 
     Parameters
     ----------
@@ -271,8 +273,9 @@ def short_cycling(starts: int, hours: float, controller: str = "the controller")
 
 def step_kpis(temp_in, power_elec, dt: float, band: ComfortBand) -> tuple[float, float]:
     """
-    Energy and discomfort of a short stretch (a control step of an agent), by the same rules
-    as :func:`kpis`.
+    Energy and discomfort of a short stretch (a control step of an agent).
+
+    The rules are those of :func:`kpis`.
 
     Parameters
     ----------
@@ -361,9 +364,10 @@ LATENT_HEAT = 2.45e6
 @dataclass(frozen=True)
 class EndState:
     """
-    The heat a run leaves in the house over its period beyond the reference run's, and what it
-    is worth in electricity: cooling it has deferred past the end (or done in advance), which
-    its energy alone does not show.
+    The heat a run leaves in the house beyond the reference run's, and its worth in electricity.
+
+    It is measured over the run's period: cooling the run has deferred past the end (or done in
+    advance), which its energy alone does not show.
     """
 
     heat_stored: float
@@ -387,9 +391,10 @@ class EndState:
 
 def stored_heat(state: dict, network, moisture_capacity: float) -> float:
     """
-    Heat held by the house in a state, relative to 0 °C and dry air (only differences mean
-    anything): air and mass nodes, and the latent heat of the indoor air's moisture. The
-    coils' stored energy (tens of Wh) is left out. [J]
+    Heat held by the house in a state, relative to 0 °C and dry air [J].
+
+    Only differences mean anything. It counts the air and mass nodes, and the latent heat of the
+    indoor air's moisture; the coils' stored energy (tens of Wh) is left out.
 
     Parameters
     ----------
@@ -407,7 +412,7 @@ def stored_heat(state: dict, network, moisture_capacity: float) -> float:
 
 
 def cop_range(timeseries: pd.DataFrame) -> tuple[float, float]:
-    """The 10th and 90th percentiles of a run's COP while running (NaN if it never ran). [-]"""
+    """The 10th and 90th percentiles of a run's COP while running (NaN if it never ran) [-]."""
     cop = timeseries["cop"].to_numpy(dtype=float)
     cop = cop[np.isfinite(cop) & (cop > 0)]
     if cop.size == 0:
@@ -417,7 +422,7 @@ def cop_range(timeseries: pd.DataFrame) -> tuple[float, float]:
 
 
 def stored_heat_change(start: dict, final: dict, network, moisture_capacity: float) -> float:
-    """Heat stored in the house from ``start`` to ``final`` (:func:`stored_heat`). [kWh]"""
+    """Heat stored in the house from ``start`` to ``final`` (:func:`stored_heat`) [kWh]."""
     change = stored_heat(final, network, moisture_capacity) - stored_heat(
         start, network, moisture_capacity
     )
@@ -425,7 +430,7 @@ def stored_heat_change(start: dict, final: dict, network, moisture_capacity: flo
 
 
 def end_state_corrections(kpi_table: dict[str, Kpis], reference: str) -> dict[str, EndState]:
-    """
+    r"""
     Each run's deferred heat relative to the reference run, and its corrected energy.
 
     Parameters
@@ -447,9 +452,9 @@ def end_state_corrections(kpi_table: dict[str, Kpis], reference: str) -> dict[st
     warmer throughout gains less heat, a real saving whose price is comfort (the discomfort
     KPIs count it). What the energy alone misses is the change over the period: heat stored in
     the house by the end beyond where the run started, relative to the reference's change,
-    :math:`\\Delta Q = (S_{end} - S_{start}) - (S_{end} - S_{start})_{ref}`, removed later at
-    the run's COP (:math:`\\Delta Q / \\mathrm{COP}`); its uncertainty is half the range of
-    :math:`\\Delta Q / \\mathrm{COP}` between the run's 10th- and 90th-percentile COP. Without
+    :math:`\Delta Q = (S_{end} - S_{start}) - (S_{end} - S_{start})_{ref}`, removed later at
+    the run's COP (:math:`\Delta Q / \mathrm{COP}`); its uncertainty is half the range of
+    :math:`\Delta Q / \mathrm{COP}` between the run's 10th- and 90th-percentile COP. Without
     a warm-up every run starts alike and this is the end states' difference.
     """
     if reference not in kpi_table:

@@ -1,6 +1,7 @@
 """
-Provenance of a run: what produced a ``summary.json``, ``kpis.json`` or report, recorded
-beside the results so that a file read months later says how to reproduce it.
+Provenance of a run: what produced a ``summary.json``, ``kpis.json`` or report.
+
+It is recorded beside the results, so that a file read months later says how to reproduce it.
 
 Every record holds the hvaclab version, the command line, the weather (source, period, step),
 the house and unit (their parameters, preset name where one was used, and hashes), the comfort
@@ -49,10 +50,11 @@ def _plain(value: Any) -> Any:
 
 def controller_settings(controller_id: str, controller: Any) -> dict[str, Any]:
     """
-    The effective settings of a built controller: every setting its spec names
-    (:attr:`~hvaclab.control.ControllerSpec.settings`), read from the controller (its settings
-    dataclass, its attributes, or those of the controller it wraps), defaults and the run's
-    context (comfort band, smallest command) included.
+    The effective settings of a built controller: every setting its spec names.
+
+    The names are the spec's :attr:`~hvaclab.control.ControllerSpec.settings`; the values are read
+    from the controller (its settings dataclass, its attributes, or those of the controller it
+    wraps), defaults and the run's context (comfort band, smallest command) included.
 
     Returns
     -------
@@ -138,8 +140,7 @@ def provenance(
     warmup: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """
-    The provenance record of one run (``summary.json``'s and ``kpis.json``'s
-    ``provenance``).
+    The provenance record of one run (``summary.json``'s and ``kpis.json``'s ``provenance``).
 
     Parameters
     ----------

@@ -1,6 +1,7 @@
 """
-The verdict of a benchmark: which controller to recommend, and which differences are too small
-to rank (draws).
+The verdict of a benchmark: which controller to recommend, and which differences are draws.
+
+A draw is a difference too small to rank.
 """
 
 from __future__ import annotations
@@ -17,24 +18,26 @@ LIMIT_HOURS = 48.0
 
 
 def comfort_limit(max_discomfort: float, hours: float) -> float:
-    """The limit over a period of ``hours``: ``max_discomfort`` per :data:`LIMIT_HOURS`. [K h]"""
+    """The limit over a period of ``hours``: ``max_discomfort`` per :data:`LIMIT_HOURS` [K h]."""
     return max_discomfort * hours / LIMIT_HOURS
 
 
 def ranking_discomfort(row: dict) -> float:
     """
-    The discomfort a ranking uses: the cooling's own where the table has it
-    (``discomfort_attributable``: all of the time above the band, and of the time below it only
-    what lies beyond the house's own without cooling, which a cooling-only unit cannot
-    prevent), else all of it. [K h]
+    The discomfort a ranking uses: the cooling's own where the table has it, else all of it [K h].
+
+    The cooling's own is ``discomfort_attributable``: all of the time above the band, and of the
+    time below it only what lies beyond the house's own without cooling, which a cooling-only unit
+    cannot prevent.
     """
     return row.get("discomfort_attributable", row["discomfort"])
 
 
 def recommend(kpi_table: dict, max_discomfort: float = ACCEPTABLE_DISCOMFORT) -> str | None:
     """
-    The controller with the least energy among those with at most ``max_discomfort`` of
-    discomfort (:func:`ranking_discomfort`).
+    The controller with the least energy among those with little enough discomfort.
+
+    Little enough is at most ``max_discomfort`` of discomfort (:func:`ranking_discomfort`).
 
     Parameters
     ----------
@@ -53,15 +56,16 @@ def recommend(kpi_table: dict, max_discomfort: float = ACCEPTABLE_DISCOMFORT) ->
 
 
 def ranking_energy(row: dict) -> float:
-    """The energy a ranking uses: end-state-corrected where the table has it. [kWh]"""
+    """The energy a ranking uses: end-state-corrected where the table has it [kWh]."""
     return row.get("energy_elec_corrected", row["energy_elec"])
 
 
 def draws(kpi_table: dict, max_discomfort: float = ACCEPTABLE_DISCOMFORT) -> list[str]:
     """
-    The controllers within the comfort limit whose corrected energy differs from the
-    recommended one's by less than the two end-state corrections' uncertainties together:
-    the benchmark cannot rank them, so it calls them a draw.
+    The controllers within the comfort limit that the benchmark cannot rank: the draws.
+
+    Their corrected energy differs from the recommended one's by less than the two end-state
+    corrections' uncertainties together.
     """
     best = recommend(kpi_table, max_discomfort)
     if best is None:

@@ -1,6 +1,7 @@
 """
-A benchmark over a season: month-by-month results, weekly savings, and time series sized for
-months of 10 s steps.
+A benchmark over a season: month-by-month results, weekly savings, and compact time series.
+
+The time series are sized for months of 10 s steps.
 
 The KPIs of a run are computed at the plant step (:func:`hvaclab.bench.kpis.kpis`); here the
 same functions run on each calendar month of the test window (local time of the weather), so
@@ -47,8 +48,11 @@ MONTHLY_UNITS = {
 
 
 def resample_result(result, step: float):
-    """A plant result (:class:`~hvaclab.plant.result.PlantResult`) with its time series
-    :func:`resample`-d from its own step to ``step``. [s]"""
+    """A plant result with its time series resampled to ``step`` [s].
+
+    The result is a :class:`~hvaclab.plant.result.PlantResult`, its time series :func:`resample`-d
+    from its own step.
+    """
     small = resample(result.timeseries, result.dt, step)
     return dataclasses.replace(result, timeseries=small, dt=step)
 
@@ -160,8 +164,9 @@ def monthly(
 
 def weekly_energy(timeseries: pd.DataFrame, dt: float, start: pd.Timestamp) -> pd.Series:
     """
-    Electrical energy of each whole week of the test window (Monday to Monday, local time;
-    weeks the window cuts short are left out). [kWh]
+    Electrical energy of each whole week of the test window [kWh].
+
+    Weeks run Monday to Monday, local time; weeks the window cuts short are left out.
     """
     when = _local_times(timeseries.index, start)
     day = when.normalize().tz_localize(None).to_numpy().astype("datetime64[D]").astype(np.int64)
@@ -179,7 +184,7 @@ def weekly_energy(timeseries: pd.DataFrame, dt: float, start: pd.Timestamp) -> p
 
 def weekly_savings(weekly: dict[str, pd.Series], reference: str) -> pd.DataFrame:
     """
-    Each week's saving against ``reference``: ``100 (1 - E / E_reference)``. [%]
+    Each week's saving against ``reference``: ``100 (1 - E / E_reference)`` [%].
 
     Returns
     -------

@@ -1,6 +1,7 @@
 """
-The results store of a sweep: one SQLite database in WAL mode, one row per case, written only
-by the driver process as results arrive, each batch in one transaction.
+The results store of a sweep: one SQLite database in WAL mode, one row per case.
+
+It is written only by the driver process as results arrive, each batch in one transaction.
 
 Layout of the output folder::
 

@@ -29,8 +29,10 @@ STUDY_MEAN_COOLING = 0.9117
 
 def mean_cooling(scale: float, weather: Weather | None = None) -> float:
     """
-    Mean cooling of the reference controller (PI + hysteresis) on the house scaled by
-    ``scale``, over the period after the benchmark's warm-up. [kW]
+    Mean cooling of the reference controller on the house scaled by ``scale`` [kW].
+
+    The reference controller is PI + hysteresis; the mean is over the period after the benchmark's
+    warm-up.
     """
     window = weather if weather is not None else tirana_2023_07()
     house = dataclasses.replace(HouseParams(), **scaled_load(scale))

@@ -1,7 +1,8 @@
 """
-Sweeps: run a campaign's cases in parallel on Dask (or serially), commit each result to the
-store as it arrives, resume where a previous run stopped, and aggregate the store into tables
-and figures.
+Sweeps: run a campaign's cases in parallel, and aggregate the store into tables and figures.
+
+The cases run on Dask (or serially); each result is committed to the store as it arrives, and a
+sweep resumes where a previous run stopped.
 
 Execution
 ---------
@@ -115,7 +116,7 @@ def _worker_name() -> str:
 
 
 def _worker_version() -> str:
-    """hvaclab's version on a worker (also makes the worker import hvaclab)."""
+    """The hvaclab version on a worker (also makes the worker import hvaclab)."""
     from hvaclab.bench import case  # noqa: F401 - warm the imports a case needs
 
     return __version__
@@ -128,8 +129,9 @@ def _error_text(exc: BaseException) -> str:
 
 def plant_for(case: Case) -> tuple[Scenario, Plant]:
     """
-    The case's scenario (:meth:`Case.scenario`) and its plant, the plant from this thread's
-    cache (built on first use; the weather is read once per plant).
+    The case's scenario (:meth:`Case.scenario`) and its plant, from this thread's cache.
+
+    The plant is built on first use; the weather is read once per plant.
 
     Returns
     -------
@@ -185,8 +187,9 @@ def run_sweep_case(
     case: Case, designs: dict[str, Design] | None, *, timeseries: bool = False
 ) -> dict:
     """
-    Run one case (:func:`hvaclab.bench.case.run_case`) as a store record; never raises for a
-    failing case.
+    Run one case (:func:`hvaclab.bench.case.run_case`) as a store record.
+
+    It never raises for a failing case.
 
     Parameters
     ----------
@@ -203,7 +206,6 @@ def run_sweep_case(
         (message or None), ``wall_time_s`` [s], ``worker`` and ``timeseries`` (DataFrame or
         None).
     """
-
     start = time.perf_counter()
     out: dict[str, Any] = {
         "case_id": case.id, "status": "failed", "kpis": None, "error": None,
@@ -254,8 +256,10 @@ def _groups(cases) -> dict[str, list[Case]]:
 
 
 def auto_batch_size(n_cases: int, n_workers: int) -> int:
-    """Cases per task: about :data:`TASKS_PER_WORKER` tasks per worker, at most
-    :data:`BATCH_MAX`, at least 1."""
+    """Cases per task: about :data:`TASKS_PER_WORKER` tasks per worker.
+
+    At most :data:`BATCH_MAX`, at least 1.
+    """
     return max(1, min(BATCH_MAX, math.ceil(n_cases / (TASKS_PER_WORKER * max(1, n_workers)))))
 
 
@@ -357,7 +361,6 @@ def run_sweep(
         Contradictory options, Dask missing, an unreachable scheduler, or another sweep
         writing to ``out``.
     """
-
     if serial and (scheduler is not None or workers is not None):
         raise ConfigError(
             "--serial runs without Dask: do not combine it with --scheduler/--workers"
@@ -440,8 +443,10 @@ class NoWorkerError(Exception):
 
 
 class _WorkerWait:
-    """Gives up when the scheduler has had no worker for ``timeout`` seconds; says once, through
-    ``on_wait``, that it is waiting."""
+    """A wait for workers that gives up when the scheduler has had none for ``timeout`` seconds.
+
+    It says once, through ``on_wait``, that it is waiting.
+    """
 
     def __init__(self, timeout: float, on_wait: Callable[[str], None] | None):
         self.timeout = timeout
@@ -635,8 +640,9 @@ def savings_table(frame):
 
 def forecast_table(frame):
     """
-    Energy and discomfort against the forecast error, and their change from a perfect
-    forecast, per controller and climate.
+    Energy and discomfort against the forecast error, per controller and climate.
+
+    Each also as its change from a perfect forecast.
 
     Parameters
     ----------

@@ -25,8 +25,10 @@ def analyze(
         ),
     ] = "18",
 ):
-    """The benchmark's KPIs per controller period of a log, and a weather-normalised A/B
-    comparison of daily energy (ASHRAE Guideline 14) when the log has enough days of each.
+    """The benchmark's KPIs per controller period of a log, and an A/B comparison of daily energy.
+
+    The comparison is weather-normalised (ASHRAE Guideline 14), made when the log has enough days
+    of each controller.
 
     Writes periods.csv, days.csv and analysis.json to --out (default results/analyze).
     """

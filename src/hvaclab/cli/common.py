@@ -1,6 +1,8 @@
 """
-What every ``hvaclab`` command shares: the app, the exit contract (:func:`main`), the output
-folder, the console and the run's command line and start time.
+What every ``hvaclab`` command shares: the app, the exit contract, the output folder.
+
+The exit contract is :func:`main`; the commands also share the console and the run's command line
+and start time.
 
 Only typer and the standard library are imported here, so that ``hvaclab --help`` stays fast.
 """
@@ -109,8 +111,9 @@ def out_path(out: Path | None, command: str) -> Path:
 
 
 def open_output(out_dir: Path, command: str):
-    """The command's output folder, opened (created, staging made) before any work: an
-    unwritable ``--out`` is an ``error:`` line now, not after the run.
+    """The command's output folder, opened (created, staging made) before any work.
+
+    An unwritable ``--out`` is then an ``error:`` line at once, not after the run.
 
     Parameters
     ----------
@@ -207,7 +210,7 @@ def need_pymodbus(command: str) -> None:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """hvaclab's own warnings as ``warning: ...`` lines; libraries' to the log (``--verbose``)."""
+    """Print hvaclab's warnings as ``warning: ...`` lines, log libraries' (``--verbose``)."""
     if "hvaclab" in Path(str(filename)).parts:
         print(f"warning: {message}", file=sys.stderr)
         return
@@ -227,8 +230,11 @@ def _verbose_logging() -> None:
 
 @contextlib.contextmanager
 def _quiet_libraries():
-    """Keep libraries' warnings and log messages (Dask's "Port 8787 is already in use", ...)
-    out of normal output; ``--verbose`` shows them. Restored when the command ends."""
+    """Keep libraries' warnings and log messages out of normal output while a command runs.
+
+    Dask's "Port 8787 is already in use" is one; ``--verbose`` shows them. Restored when the
+    command ends.
+    """
     import os
 
     root = logging.getLogger()
@@ -287,8 +293,9 @@ _BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
 
 def _one_blas_thread() -> None:
     """
-    One BLAS thread in the command's process, unless the user chose otherwise (and only if
-    numpy is not loaded yet, when the setting still counts).
+    One BLAS thread in the command's process, unless the user chose otherwise.
+
+    Only if numpy is not loaded yet, when the setting still counts.
 
     A command's parallel work is by process (a benchmark's figure worker, Dask's workers);
     BLAS threads that wait spinning for a core another process holds slowed the benchmark's

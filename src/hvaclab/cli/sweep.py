@@ -73,8 +73,10 @@ def sweep_command(
     command_line: str | None = None,
 ) -> dict:
     """
-    ``hvaclab sweep``: run a campaign (a TOML file or the built-in example) with a live
-    progress bar, write ``summary.json``, print a summary; optionally aggregate the store.
+    ``hvaclab sweep``: run a campaign with a live progress bar and write ``summary.json``.
+
+    The campaign is a TOML file or the built-in example; the command prints a summary and
+    optionally aggregates the store.
 
     Parameters
     ----------

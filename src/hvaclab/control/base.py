@@ -55,7 +55,7 @@ class Controller(Protocol):
         return None  # a default, not an abstract member
 
     def step(self, observation: Observation, forecast: Forecast) -> float:
-        """The command for the next sampling period. [-]"""
+        """The command for the next sampling period [-]."""
         raise NotImplementedError
 
     def info(self) -> dict[str, float]:

@@ -1,6 +1,7 @@
 """
-Classical controllers of the study (seed section 4): On-Off with hysteresis, and PI with a
-fixed or a variable set-point, minimum speed and switch-off below the band.
+Classical controllers of the study (seed section 4): On-Off with hysteresis, and PI.
+
+The PI has a fixed or a variable set-point, a minimum speed and switch-off below the band.
 """
 
 from __future__ import annotations
@@ -23,8 +24,10 @@ DEFAULT_TI = 2020.0
 
 def band_setpoint(setpoint: float | None, band: ComfortBand, hysteresis: float) -> float:
     """
-    A thermostat's set-point: the one given, or the band's upper limit minus the hysteresis
-    (the unit then switches on at the upper limit). [°C]
+    A thermostat's set-point [°C].
+
+    The one given, or the band's upper limit minus the hysteresis (the unit then switches on at the
+    upper limit).
     """
     value = band.upper - hysteresis if setpoint is None else setpoint
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
@@ -36,8 +39,10 @@ def band_setpoint(setpoint: float | None, band: ComfortBand, hysteresis: float) 
 
 class OnOff(Controller):
     """
-    On-Off thermostat: full speed above ``setpoint + hysteresis``, off below
-    ``setpoint - hysteresis``, unchanged in between.
+    On-Off thermostat: full speed above the hysteresis band around the set-point, off below it.
+
+    Full speed above ``setpoint + hysteresis``, off below ``setpoint - hysteresis``, unchanged in
+    between.
 
     Parameters
     ----------
@@ -68,9 +73,11 @@ class OnOff(Controller):
         self.reset()
 
     def reset(self, *, seed=None):
+        """Switch the unit off (the thermostat's state)."""
         self._on = False
 
     def step(self, observation, forecast):
+        """The command for the next period: 1 above the band, 0 below, unchanged in between [-]."""
         temp = observation["temp_in"]
         if temp > self.setpoint + self.hysteresis:
             self._on = True
@@ -79,14 +86,15 @@ class OnOff(Controller):
         return 1.0 if self._on else 0.0
 
     def info(self):
+        """The set-point [°C] and whether the unit is on (1 or 0)."""
         return {"setpoint": self.setpoint, "on": float(self._on)}
 
 
 class PI(Controller):
-    """
+    r"""
     PI speed control with minimum speed, anti-windup, and switch-off below the band.
 
-    While on, the command is :math:`u = K_p (e + \\frac{1}{T_i}\\int e\\,dt)` with
+    While on, the command is :math:`u = K_p (e + \frac{1}{T_i}\int e\,dt)` with
     :math:`e = T_{in} - T_{sp}`, clipped to [``command_min``, 1]; the integrator stops when the
     output saturates in the direction of the error (conditional integration). The unit switches
     off when the indoor temperature falls below ``setpoint - hysteresis`` and back on above
@@ -152,19 +160,21 @@ class PI(Controller):
         self.reset()
 
     def reset(self, *, seed=None):
+        """Forget the integrator and switch the unit off."""
         self._integral = 0.0
         self._on = False
         self._sp = self.setpoint
         self._u = 0.0
 
     def current_setpoint(self, observation) -> float:
-        """The set-point now: fixed, or outdoor minus the offset clipped to the band. [°C]"""
+        """The set-point now: fixed, or outdoor minus the offset clipped to the band [°C]."""
         if not self.variable_setpoint:
             return self.setpoint
         target = observation["temp_out"] - self.offset
         return min(max(target, self.band.lower), self.band.upper)
 
     def step(self, observation, forecast):
+        """The command for the next period: the PI's output while on, 0 while off [-]."""
         sp = self._sp = self.current_setpoint(observation)
         error = observation["temp_in"] - sp
         if self._on and error < -self.hysteresis:
@@ -187,17 +197,20 @@ class PI(Controller):
         return self._u
 
     def info(self):
+        """The set-point [°C], whether the unit is on (1 or 0) and the integrator's value [-]."""
         return {"setpoint": self._sp, "on": float(self._on), "integral": self._integral}
 
 
 class GradientShutdown(Controller):
-    """
-    The study's gradient rule around any controller: force the unit off when the outdoor
-    temperature is falling and near the comfort band's upper limit ("free cooling").
+    r"""
+    The study's gradient rule around any controller ("free cooling").
+
+    It forces the unit off when the outdoor temperature is falling and near the comfort band's
+    upper limit.
 
     Each step the wrapped controller runs as usual (its state stays consistent); its command
     is replaced by 0 when :math:`T_{out}(t + T_s) - T_{out}(t) < 0` according to the forecast
-    and :math:`T_{out}(t) - T_{upper} \\le \\delta`.
+    and :math:`T_{out}(t) - T_{upper} \le \delta`.
 
     Parameters
     ----------
@@ -221,10 +234,12 @@ class GradientShutdown(Controller):
         self.reset()
 
     def reset(self, *, seed=None):
+        """Reset the wrapped controller and clear the shutdown flag."""
         self.inner.reset(seed=seed)
         self._shutdown = False
 
     def step(self, observation, forecast):
+        """The wrapped controller's command, or 0 while the rule shuts the unit down [-]."""
         u = self.inner.step(observation, forecast)
         falling = forecast.temp_out[1] - forecast.temp_out[0] < 0.0
         near = forecast.temp_out[0] - self.band.upper <= self.delta
@@ -232,4 +247,5 @@ class GradientShutdown(Controller):
         return 0.0 if self._shutdown else u
 
     def info(self):
+        """The wrapped controller's signals and the shutdown flag (1 or 0)."""
         return {**self.inner.info(), "shutdown": float(self._shutdown)}

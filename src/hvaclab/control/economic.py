@@ -1,6 +1,7 @@
 r"""
-``mpc-economic``: hvaclab's own MPC, which minimises electrical energy with the comfort band
-as a soft constraint and decides itself when the unit is off.
+``mpc-economic``: hvaclab's own MPC, which minimises electrical energy.
+
+The comfort band is a soft constraint, and the controller decides itself when the unit is off.
 
 The study's MPC keeps the compressor between 0.23 and 1 and needs an ad-hoc rule (the gradient
 shutdown) to switch it off. Here the command is semi-continuous,
@@ -76,10 +77,11 @@ def _qp_data(
     xa, d, u_prev, sx, sd, block_of, par, upper0, lower0, off, free, f, upper, lower
 ):  # pragma: no cover - compiled; tested against EconomicMPC.optimal_moves in closed loop
     """
-    The state-dependent data of :meth:`EconomicMPC.optimal_moves` in place: the free
-    response ``free``, the energy and rate part of the linear term ``f`` (its discomfort part,
-    constant, is left as set), and the band rows of ``upper`` and ``lower`` (from ``off``; the
-    rest copied from ``upper0``, ``lower0``). ``d`` holds at least p + 1 values.
+    The state-dependent data of :meth:`EconomicMPC.optimal_moves`, set in place.
+
+    They are the free response ``free``, the energy and rate part of the linear term ``f`` (its
+    discomfort part, constant, is left as set), and the band rows of ``upper`` and ``lower`` (from
+    ``off``; the rest copied from ``upper0``, ``lower0``). ``d`` holds at least p + 1 values.
     """
     p, n = sx.shape
     w = xa[n]
@@ -115,9 +117,10 @@ def _plan_totals(
     z, d, su0, block_of, block_len, par
 ):  # pragma: no cover - compiled; tested against EconomicMPC.step's reference in closed loop
     """
-    Of a plan z = [u, delta, s]: the first prediction's response to the moves (su0 @ u, delta),
-    the sum of the power model's watts over the steps (delta rounded) and the blocks' slacks
-    weighted by their lengths.
+    The response, energy and slack of a plan z = [u, delta, s].
+
+    Its first prediction's response to the moves (su0 @ u, delta), the sum of the power model's
+    watts over the steps (delta rounded) and the blocks' slacks weighted by their lengths.
     """
     nb = block_len.size
     response = 0.0
@@ -201,7 +204,7 @@ class EconomicSettings:
 
     @property
     def horizon(self) -> int:
-        """Prediction horizon. [samples]"""
+        """Prediction horizon [samples]."""
         return int(sum(self.blocks))
 
 
@@ -437,6 +440,7 @@ class EconomicMPC(DaqpWorkspace, Controller):
                 self._sense.copy())  # fmt: skip
 
     def reset(self, *, seed=None):
+        """Reset the estimator, the previous command and the last step's signals."""
         self._estimator.reset()
         self._u_prev = 0.0
         self._info = {"qp_status": 0.0, "solve_us": 0.0, "nodes": 0.0, "predicted": 0.0,
@@ -468,7 +472,6 @@ class EconomicMPC(DaqpWorkspace, Controller):
 
     def optimal_moves(self, xa, d, u_prev):
         """Solve the mixed-integer QP; returns ``(z, status, info)`` (z = [u, delta, s])."""
-
         s = self.settings
         p = s.horizon
         n = self._n
@@ -482,6 +485,7 @@ class EconomicMPC(DaqpWorkspace, Controller):
         return np.asarray(z), int(status), info
 
     def step(self, observation, forecast):
+        """The command for the next period: the plan's first move (0 if it plans off) [-]."""
         if not self.fast:
             return self._step_reference(observation, forecast)
         s = self.settings
@@ -564,6 +568,7 @@ class EconomicMPC(DaqpWorkspace, Controller):
         return u
 
     def info(self):
+        """The last step's signals: QP status, solve time, nodes, plan's energy, discomfort."""
         return dict(self._info)
 
 
@@ -604,8 +609,10 @@ class EconomicModels:
 
 def make_economic(models: EconomicModels, **settings) -> EconomicMPC:
     """
-    ``mpc-economic`` from its models (:func:`hvaclab.design.economic_models`) and settings
-    (fields of :class:`EconomicSettings`).
+    ``mpc-economic`` from its models and settings.
+
+    The models are :func:`hvaclab.design.economic_models`'s, the settings fields of
+    :class:`EconomicSettings`.
     """
     valid = sorted(f.name for f in fields(EconomicSettings))
     unknown = sorted(set(settings) - set(valid))

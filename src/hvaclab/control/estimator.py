@@ -1,6 +1,8 @@
 """
-State estimation for the model-based controllers: a steady-state Kalman filter on the
-identified model augmented with an integrating disturbance on the measured output.
+State estimation for the model-based controllers: a steady-state Kalman filter.
+
+The filter runs on the identified model augmented with an integrating disturbance on the measured
+output.
 
 The augmented model is :math:`x^+ = A x + B u + E d`, :math:`w^+ = w` and
 :math:`y = C x + D u + F d + w` (MATLAB MPC's default output disturbance model: it makes the
@@ -34,8 +36,9 @@ def _kalman_update(
     xa, propagate, y, u, d, d_prev, a, b, e, c, d_u, d_d, gain
 ):  # pragma: no cover - compiled; tested against OutputDisturbanceKalman.update
     """
-    :meth:`OutputDisturbanceKalman.update` in place on ``xa`` = [x; w]: if ``propagate``,
-    x <- A x + B u + E d_prev; then the correction with the measurement ``y``.
+    :meth:`OutputDisturbanceKalman.update` in place on ``xa`` = [x; w].
+
+    If ``propagate``, x <- A x + B u + E d_prev; then the correction with the measurement ``y``.
     """
     n = a.shape[0]
     nu = b.shape[1]

@@ -77,10 +77,11 @@ def _qp_data(
     xa, d, u_prev, sx, sd, f_from_h, par, mc, has_band, upper0, h, free, f, upper
 ):  # pragma: no cover - compiled; tested against MPC.qp through the closed loop
     """
-    :meth:`MPC.qp`'s state-dependent data in place: the free response ``free`` (all moves at
-    zero), the linear term ``f`` (through the residual scratch ``h``) and the upper bounds
-    ``upper`` (``upper0`` with the soft band's rows); returns ``free[0]``. ``d`` holds at least
-    p + 1 values, of which the first p + 1 are used.
+    :meth:`MPC.qp`'s state-dependent data, set in place; returns ``free[0]``.
+
+    They are the free response ``free`` (all moves at zero), the linear term ``f`` (through the
+    residual scratch ``h``) and the upper bounds ``upper`` (``upper0`` with the soft band's rows).
+    ``d`` holds at least p + 1 values, of which the first p + 1 are used.
     """
     p, n = sx.shape
     w = xa[n]
@@ -191,10 +192,11 @@ class MpcSettings:
 
 class DaqpWorkspace:
     """
-    An MPC's fast path solves on one DAQP workspace, set up once from :meth:`_qp_arrays`
-    (``H, f, A, upper, lower, sense``) and re-solved; the workspace does not pickle, so an
-    unpickled controller sets it up again. A setup DAQP refuses leaves the controller on its
-    reference path (``fast = False``), which reports DAQP's status at each step.
+    The DAQP workspace of an MPC's fast path, set up once and re-solved.
+
+    It is set up from :meth:`_qp_arrays` (``H, f, A, upper, lower, sense``); the workspace does not
+    pickle, so an unpickled controller sets it up again. A setup DAQP refuses leaves the controller
+    on its reference path (``fast = False``), which reports DAQP's status at each step.
     """
 
     fast: bool
@@ -362,6 +364,7 @@ class MPC(DaqpWorkspace, Controller):
     # -- protocol -------------------------------------------------------------------------
 
     def reset(self, *, seed=None):
+        """Reset the state, the estimator, the previous command and the last step's signals."""
         self._n = self._a.shape[0]
         self._estimator.reset()
         self._u_prev = 0.0
@@ -425,12 +428,12 @@ class MPC(DaqpWorkspace, Controller):
         info : dict
             DAQP's information (iterations, solve time).
         """
-
         hessian, f, a_ineq, lower, upper = self.qp(xa, d, reference, u_prev)
         z, _, status, info = daqp.solve(hessian, f, a_ineq, upper, lower, self._sense)
         return np.asarray(z), int(status), info
 
     def step(self, observation, forecast):
+        """The command for the next sampling period: the QP's first move, clipped [-]."""
         if not self.fast:
             return self._step_reference(observation, forecast)
         s = self.settings
@@ -500,6 +503,7 @@ class MPC(DaqpWorkspace, Controller):
         return u
 
     def info(self):
+        """The last step's signals: QP status, slack, prediction, disturbance, solve time."""
         return dict(self._info)
 
 
@@ -536,8 +540,10 @@ def _check_model(model, settings: MpcSettings) -> None:
 
 def with_command_min(settings, name: str, model: StateSpaceModel, who: str):
     """
-    ``settings`` with its smallest running command ``name`` set: the one given, else the
-    model's (the first manipulated input's :attr:`~StateSpaceModel.input_min`).
+    ``settings`` with its smallest running command ``name`` set.
+
+    The one given, else the model's (the first manipulated input's
+    :attr:`~StateSpaceModel.input_min`).
 
     Raises
     ------

@@ -1,6 +1,7 @@
 """
-The registry of controllers: one :class:`ControllerSpec` per id, saying how to build the
-controller and what it needs.
+The registry of controllers: one :class:`ControllerSpec` per id.
+
+Each spec says how to build the controller and what it needs.
 
 Model-based controllers name a *design* (``spec.design``): the function of
 :mod:`hvaclab.design` that runs experiments on a plant and returns the model the controller is
@@ -79,8 +80,10 @@ class ControllerSpec:
 
     @property
     def uses(self) -> frozenset[str]:
-        """Which of the run's context (:data:`CONTEXT`) it takes: ``"band"`` (the comfort
-        band), ``"command_min"`` (the unit's smallest running command)."""
+        """Which of the run's context (:data:`CONTEXT`) it takes.
+
+        ``"band"`` (the comfort band) and ``"command_min"`` (the unit's smallest running command).
+        """
         return frozenset(c for c in CONTEXT if c in self.settings)
 
 
@@ -109,11 +112,12 @@ PLUGIN_GROUP = "hvaclab.controllers"
 
 def load_plugins() -> list[str]:
     """
-    Register the controllers of installed packages: each entry point of the
-    ``hvaclab.controllers`` group names a function that registers one or more
-    :class:`ControllerSpec` (a package declares it in its ``pyproject.toml``, see
-    docs/custom-controller.md). Called when :mod:`hvaclab.control` is imported, so the command
-    line and Dask workers see the same controllers as Python code.
+    Register the controllers of installed packages.
+
+    Each entry point of the ``hvaclab.controllers`` group names a function that registers one or
+    more :class:`ControllerSpec` (a package declares it in its ``pyproject.toml``, see
+    docs/custom-controller.md). Called when :mod:`hvaclab.control` is imported, so the command line
+    and Dask workers see the same controllers as Python code.
 
     Returns
     -------
@@ -144,8 +148,10 @@ def unregister(controller_id: str) -> None:
 
 
 def registered() -> tuple[str, ...]:
-    """Ids of all registered controllers, in registration order (the built-ins are registered
-    when :mod:`hvaclab.control` is imported)."""
+    """Ids of all registered controllers, in registration order.
+
+    The built-ins are registered when :mod:`hvaclab.control` is imported.
+    """
     return tuple(_REGISTRY)
 
 
@@ -198,9 +204,11 @@ CHECK_COMMAND_MIN = 0.5
 
 def check_settings(controller_id: str, settings: Mapping[str, Any]) -> None:
     """
-    Unknown setting names are a :class:`ConfigError` that lists the valid ones. The run's
-    context (:data:`CONTEXT`: the comfort band, the unit's smallest command) is not a
-    controller's setting: it is set once for the run (:data:`CONTEXT_SECTIONS`).
+    Check a controller's setting names: an unknown one is a :class:`ConfigError`.
+
+    The error lists the valid ones. The run's context (:data:`CONTEXT`: the comfort band, the
+    unit's smallest command) is not a controller's setting: it is set once for the run
+    (:data:`CONTEXT_SECTIONS`).
     """
     given = sorted(set(settings) & set(CONTEXT))
     if given:

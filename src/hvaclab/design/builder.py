@@ -32,8 +32,10 @@ DESIGN_CACHE_SIZE = 16
 
 
 class HasUnit(Protocol):
-    """What a model-free controller reads of its plant: the unit (e.g. a BOPTEST test case's
-    data, which serves many plants)."""
+    """What a model-free controller reads of its plant: the unit.
+
+    For example a BOPTEST test case's data, which serves many plants.
+    """
 
     heat_pump: HeatPumpParams
 
@@ -44,9 +46,10 @@ _LOCK = threading.Lock()
 
 def cached_design(name: str, plant: Plant) -> Design:
     """
-    The design ``name`` on ``plant``: from this process's cache when a plant with the same
-    fingerprint (house, unit, weather data and period, step) was designed on before, else run
-    now and kept.
+    The design ``name`` on ``plant``, from this process's cache or run now and kept.
+
+    It comes from the cache when a plant with the same fingerprint (house, unit, weather data and
+    period, step) was designed on before.
 
     Parameters
     ----------

@@ -1,6 +1,7 @@
 """
-Experiments on a plant on a controller's behalf: the excitation runs that identification
-needs, and the study's identification on a plant.
+Experiments on a plant on a controller's behalf: excitation runs and the study's identification.
+
+The excitation runs are those that identification needs.
 """
 
 from __future__ import annotations
@@ -36,8 +37,10 @@ def run_excitation(
     max_hold: float = 3 * 3600.0,
 ) -> pd.DataFrame:
     """
-    Run the plant open loop under an excitation and sample it for identification, over the
-    plant's period or its first :data:`MAX_HOURS` (14 days), whichever is shorter.
+    Run the plant open loop under an excitation and sample it for identification.
+
+    The run is over the plant's period or its first :data:`MAX_HOURS` (14 days), whichever is
+    shorter.
 
     Parameters
     ----------
@@ -115,8 +118,9 @@ def identification(
     **options,
 ) -> IdentificationResult:
     """
-    The study's identification on a plant: an excitation run, then
-    :func:`~hvaclab.ident.pipeline.identify` on its data.
+    The study's identification on a plant.
+
+    An excitation run, then :func:`~hvaclab.ident.pipeline.identify` on its data.
 
     Parameters
     ----------

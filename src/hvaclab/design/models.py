@@ -1,6 +1,7 @@
 """
-The models the model-based controllers are built from, identified on the plant they will run
-on: :func:`mpc_model` for the study's MPC, :func:`economic_models` for ``mpc-economic``.
+The models the model-based controllers are built from, identified on the plant they will run on.
+
+:func:`mpc_model` for the study's MPC, :func:`economic_models` for ``mpc-economic``.
 """
 
 from __future__ import annotations
@@ -28,9 +29,11 @@ def mpc_model(
     plant: Plant, *, sample_time: float = 600.0, signal: str = "prbs", seed: int = 0
 ) -> StateSpaceModel:
     """
-    The study's MPC model, identified on a plant: a PRBS excitation between minimum and full
-    speed over the plant's weather period, the ARX order search, the chosen structure in state
-    space (:func:`~hvaclab.design.experiments.identification`).
+    The study's MPC model, identified on a plant.
+
+    A PRBS excitation between minimum and full speed over the plant's weather period, the ARX order
+    search, the chosen structure in state space
+    (:func:`~hvaclab.design.experiments.identification`).
 
     Parameters
     ----------
@@ -57,10 +60,12 @@ def economic_models(
     plant: Plant, *, sample_time: float = 600.0, seed: int = 0, estimator: str = "oe"
 ) -> EconomicModels:
     """
-    ``mpc-economic``'s models, identified on a plant: the temperature model (inputs command,
-    running flag, outdoor temperature) and the power model, from :data:`N_EXPERIMENTS`
-    multi-level excitations with off periods (excitation seeds ``N_EXPERIMENTS * seed``
-    onwards, so seeds give disjoint sets), each over the plant's weather period.
+    ``mpc-economic``'s models, identified on a plant: the temperature model and the power model.
+
+    The temperature model's inputs are the command, the running flag and the outdoor temperature.
+    Both come from :data:`N_EXPERIMENTS` multi-level excitations with off periods (excitation seeds
+    ``N_EXPERIMENTS * seed`` onwards, so seeds give disjoint sets), each over the plant's weather
+    period.
 
     The structure is chosen by its simulation FIT on the last experiment when estimated on the
     others, then estimated on all. One 48 h experiment leaves the slow dynamics to chance: over

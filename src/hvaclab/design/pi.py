@@ -47,7 +47,6 @@ DEFAULT_TAU_C = 600.0
 
 def constant_weather(temp_out: float = 35.0, hours: float = 72.0, hum_ratio: float = 0.0105):
     """A weather period with constant temperature and humidity and no sun (for step tests)."""
-
     index = pd.date_range("2023-07-15", periods=int(hours) + 1, freq="h", tz="Europe/Tirane")
     frame = pd.DataFrame(
         {
@@ -165,8 +164,10 @@ class PIGains:
     time). [s]"""
 
     def settings(self) -> dict[str, float]:
-        """The gains as controller settings, with the period they were tuned for:
-        ``build("pi-hysteresis", plant, gains.settings())``."""
+        """The gains as controller settings, with the period they were tuned for.
+
+        For example ``build("pi-hysteresis", plant, gains.settings())``.
+        """
         return {"kp": self.kp, "ti": self.ti, "sample_time": self.sample_time}
 
 

@@ -1,6 +1,7 @@
 """
-Design records: the designs a controller spec can name, and :class:`Design`, a design's
-result with the plant it was designed on.
+Design records: the designs a controller spec can name, and :class:`Design`.
+
+A :class:`Design` is a design's result with the plant it was designed on.
 """
 
 from __future__ import annotations
@@ -57,8 +58,10 @@ class Design:
     """``"designed"`` (on a plant, by this run) or the path of the model file it came from."""
 
     def provenance(self, simulated: Plant | None = None) -> dict[str, Any]:
-        """What ``summary.json`` and ``kpis.json`` record of it (and whether ``simulated`` is
-        the plant it was designed on)."""
+        """What ``summary.json`` and ``kpis.json`` record of it.
+
+        It also says whether ``simulated`` is the plant it was designed on.
+        """
         out: dict[str, Any] = {"design": self.name, "source": self.source,
                                "designed_on": self.plant}  # fmt: skip
         if isinstance(self.result, EconomicModels):
@@ -80,8 +83,9 @@ def design(name: str, plant: Plant, **options: Any) -> Design:
 
 def model_file_design(path, controller_id: str) -> Design:
     """
-    A ``model.json`` as the design of a model-based controller (``--model FILE``), with the
-    plant it records it was designed on.
+    A ``model.json`` as the design of a model-based controller (``--model FILE``).
+
+    It comes with the plant it records it was designed on.
 
     Raises
     ------

@@ -89,7 +89,7 @@ class LogAnalysis:
 
 
 def _intervals(times: np.ndarray) -> np.ndarray:
-    """Time each row covers (since the previous row, capped at :data:`MAX_GAP`). [s]"""
+    """Time each row covers (since the previous row, capped at :data:`MAX_GAP`) [s]."""
     dt = np.diff(times, prepend=times[0] - 1.0) if times.size else times
     return np.where(dt <= MAX_GAP, dt, 0.0)
 
@@ -222,8 +222,10 @@ def day_table(readings: pd.DataFrame, base_temp: float = 18.0) -> pd.DataFrame:
 
 
 def daily_cdh(readings: pd.DataFrame, base_temp: float) -> np.ndarray:
-    """Each day's cooling degree-hours at a base, scaled to the whole day as
-    :func:`day_table` does (its ``cdh`` column, in its order). [K h]"""
+    """Each day's cooling degree-hours at a base, scaled to the whole day [K h].
+
+    Scaled as :func:`day_table` does (its ``cdh`` column, in its order).
+    """
     times = readings.index.to_numpy(dtype=float)
     covered = _intervals(times)
     temp_out = readings["temp_out"].to_numpy(dtype=float)
@@ -241,9 +243,10 @@ BASE_GRID = tuple(float(b) for b in np.arange(10.0, 30.01, 0.5))
 
 def best_base(readings: pd.DataFrame, days: pd.DataFrame) -> tuple[float, dict[str, list[float]]]:
     """
-    The base of the degree-hours at which the controllers' daily fits leave the least
-    squared residual in total (the variable-base degree-day method: one base for all
-    controllers, the building's balance point as the data show it).
+    The base of the degree-hours at which the controllers' daily fits leave the least residual.
+
+    The least squared residual in total: the variable-base degree-day method, one base for all
+    controllers, the building's balance point as the data show it.
 
     Returns
     -------
@@ -267,8 +270,9 @@ def best_base(readings: pd.DataFrame, days: pd.DataFrame) -> tuple[float, dict[s
 
 def fit_daily(cdh: np.ndarray, energy: np.ndarray) -> dict[str, float]:
     """
-    Ordinary least squares of daily energy on cooling degree-hours, ASHRAE Guideline 14's
-    statistics.
+    Ordinary least squares of daily energy on cooling degree-hours.
+
+    The statistics are ASHRAE Guideline 14's.
 
     Parameters
     ----------

@@ -145,16 +145,20 @@ class Chamber:
         self.link, self.map, self.profile = link, chamber_map, profile
 
     def setpoint_at(self, time: float) -> float:
-        """The profile's outdoor temperature at ``time + lead`` (held at the profile's ends),
-        rounded to the register's resolution. [°C]"""
+        """The profile's outdoor temperature at ``time + lead``, as the register holds it [°C].
+
+        Held at the profile's ends, rounded to the register's resolution.
+        """
         t = min(max(time + self.map.lead, 0.0), self.profile.duration)
         value = float(self.profile.sample(np.array([t]))["temp_out"][0])
         scale = self.map.setpoint.scale
         return round(value / scale) * scale
 
     def check(self) -> None:
-        """The whole profile fits the set-point register (ConfigError naming the first value
-        that does not): checked before anything is written."""
+        """Check that the whole profile fits the set-point register, before anything is written.
+
+        A value that does not is a ConfigError naming the first such value.
+        """
         times = np.arange(0.0, self.profile.duration + self.map.period, self.map.period)
         values = self.profile.sample(np.clip(times + self.map.lead, 0.0, self.profile.duration))
         reg = self.map.setpoint
@@ -191,8 +195,10 @@ class Chamber:
         return setpoint, measured
 
     def stop(self) -> None:
-        """Write the stop set-point if the map has one (errors ignored: the runtime is
-        stopping)."""
+        """Write the stop set-point if the map has one.
+
+        Errors are ignored: the runtime is stopping.
+        """
         if self.map.stop_setpoint is not None:
             try:
                 self.link.write({"temp_setpoint": self.map.stop_setpoint})

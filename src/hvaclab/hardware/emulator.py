@@ -63,8 +63,10 @@ _DROP_HOLD = 30.0
 
 
 def invalid_words(reg: Register) -> list[int]:
-    """What a register reads while its sensor gives nothing: the largest raw value of its
-    type (0xFFFF, 0x7FFF, ...), outside any sensible range."""
+    """What a register reads while its sensor gives nothing: the largest raw value of its type.
+
+    That is 0xFFFF, 0x7FFF, ..., outside any sensible range.
+    """
     high, width = TYPES[reg.type][1], TYPES[reg.type][2]
     return reg.encode(high * reg.scale) if width == 1 else [high >> 16, high & 0xFFFF]
 
@@ -150,20 +152,20 @@ class Emulator:
     # -- the plant's clock -----------------------------------------------------------------
 
     def sim_now(self) -> float:
-        """The simulated clock now. [s]"""
+        """The simulated clock now [s]."""
         if not self._started:
             return self._sim0
         return self._sim0 + self.speedup * (_time.monotonic() - self._wall0)
 
     def sim_at(self, wall_monotonic: float) -> float:
-        """The simulated time at a ``time.monotonic()`` instant (reports and tests). [s]"""
+        """The simulated time at a ``time.monotonic()`` instant (reports and tests) [s]."""
         if not self._started:
             return self._sim0
         return self._sim0 + self.speedup * (wall_monotonic - self._wall0)
 
     @property
     def clock(self) -> float:
-        """The clock as the registers show it (whole seconds, never past the plant). [s]"""
+        """The clock as the registers show it (whole seconds, never past the plant) [s]."""
         return self._clock
 
     @property
@@ -229,8 +231,10 @@ class Emulator:
         self._clock = float(min(max(math.floor(now), plant.time), plant.n_steps * plant.dt))
 
     def run_until(self, time: float) -> None:
-        """Step the plant up to ``time`` on the simulated clock, whatever the wall clock says
-        (batch use and tests; the clock then goes on from there). [s]"""
+        """Step the plant up to ``time`` [s] on the simulated clock, whatever the wall clock says.
+
+        For batch use and tests; the clock then goes on from there.
+        """
         plant = self.plant
         while not plant.done and plant.time + plant.dt <= time + 1e-9:
             self._step()
@@ -416,9 +420,11 @@ class Emulator:
             await self._close()
 
     def _warm_up(self) -> None:
-        """Load the plant's compiled loop before serving (numba loads its machine code on the
-        first call: ~0.2 s that would otherwise stall the clock's first step, 200 simulated
-        seconds at x1000), on a throwaway one-hour plant of the same house and unit."""
+        """Load the plant's compiled loop before serving, on a throwaway one-hour plant.
+
+        The plant has the same house and unit. numba loads its machine code on the first call:
+        ~0.2 s that would otherwise stall the clock's first step, 200 simulated seconds at x1000.
+        """
         if not self.plant.fast:
             return
         spare = Plant(self.plant.house, self.plant.heat_pump, load_weather("tirana-2023-07",
@@ -436,8 +442,10 @@ class Emulator:
             self._call(self._closing.set)
 
     def network(self, up: bool) -> None:
-        """Take the Modbus server down (refuse connections, drop the open ones) or bring it back,
-        while the plant goes on (thread-safe)."""
+        """Take the Modbus server down or bring it back, while the plant goes on (thread-safe).
+
+        Down, it refuses connections and drops the open ones.
+        """
 
         def apply() -> None:
             self._network_wanted = up

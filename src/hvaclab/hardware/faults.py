@@ -1,5 +1,7 @@
 """
-Faults the emulator can inject, from a TOML file (``hvaclab emulate --faults FILE``)::
+Faults the emulator can inject, from a TOML file.
+
+An example of the file that ``hvaclab emulate --faults FILE`` reads::
 
     [noise]                    # standard deviation of sensor noise, a draw per plant step
     temp_in = 0.05             # K

@@ -1,6 +1,7 @@
 r"""
-Identification from a unit's log (``hvaclab identify --data LOG``), and the mismatch between
-the unit and the virtual plant as numbers.
+Identification from a unit's log, and the mismatch between the unit and the virtual plant.
+
+``hvaclab identify --data LOG`` runs it; the mismatch is given as numbers.
 
 - **Samples.** The log's rows are put on a 1 s grid as :func:`hvaclab.hardware.analysis.grid`
   does (temperatures and the applied command hold until the next row, a power reading covers
@@ -70,10 +71,12 @@ SAMPLE_COVERAGE = 0.9
 
 
 def _grid(readings: pd.DataFrame, bridge: float) -> pd.DataFrame:
-    """The log on a 1 s grid: ``temp_in`` and ``temp_out`` interpolated in time and the applied
-    ``command`` held across gaps up to ``bridge`` seconds, ``power_elec`` back-filled (a
-    reading covers the time since the previous row) up to
-    :data:`~hvaclab.hardware.analysis.MAX_GAP`; NaN beyond."""
+    """The log on a 1 s grid, NaN beyond the gaps it bridges.
+
+    ``temp_in`` and ``temp_out`` interpolated in time and the applied ``command`` held across gaps
+    up to ``bridge`` seconds, ``power_elec`` back-filled (a reading covers the time since the
+    previous row) up to :data:`~hvaclab.hardware.analysis.MAX_GAP`.
+    """
     times = readings.index.to_numpy(dtype=int)
     full = pd.RangeIndex(int(times[0]), int(times[-1]) + 1, name="time")
     applied = readings["command"] if "command" in readings else None
@@ -187,9 +190,10 @@ def identify_measured(
     outputs: tuple[str, ...] = MEASURED,
 ) -> IdentificationResult:
     """
-    :func:`hvaclab.ident.pipeline.identify` on the outputs a unit measures (its grid and
-    defaults: na, nb 1..4, nk 0..2, the structure chosen by the test FIT of ``temp_in`` and
-    ``power_elec``).
+    :func:`hvaclab.ident.pipeline.identify` on the outputs a unit measures.
+
+    The unit's grid and defaults: na, nb 1..4, nk 0..2, the structure chosen by the test FIT of
+    ``temp_in`` and ``power_elec``.
     """
     return identify(
         data, signal=signal, train_fraction=train_fraction, estimator=estimator, outputs=outputs
@@ -197,8 +201,10 @@ def identify_measured(
 
 
 def model_fit(models: Mapping[str, Any], data: pd.DataFrame, n_train: int) -> dict[str, float]:
-    """Simulation FIT of models (by output) on ``data``'s samples from ``n_train`` on,
-    initialised from the samples before. [%]"""
+    """Simulation FIT of models (by output) on ``data``'s samples from ``n_train`` on [%].
+
+    Each is initialised from the samples before.
+    """
     u = data[list(INPUTS)].to_numpy(dtype=float)
     out = {}
     for name, model in models.items():
@@ -210,9 +216,11 @@ def model_fit(models: Mapping[str, Any], data: pd.DataFrame, n_train: int) -> di
 
 
 def refit(result: IdentificationResult, data: pd.DataFrame) -> dict[str, Any]:
-    """The structure ``result`` chose, fitted on another record's training part (as many
-    samples as ``result`` trained on, at most 70 % of ``data``): models to compare
-    coefficient by coefficient, whatever structure that record's own search would choose."""
+    """The structure ``result`` chose, fitted on another record's training part.
+
+    As many samples as ``result`` trained on, at most 70 % of ``data``: models to compare
+    coefficient by coefficient, whatever structure that record's own search would choose.
+    """
     n_train = min(result.n_train, int(0.7 * len(data)))
     u = data[list(INPUTS)].to_numpy(dtype=float)[:n_train]
     out = {}
@@ -223,8 +231,10 @@ def refit(result: IdentificationResult, data: pd.DataFrame) -> dict[str, Any]:
 
 
 def static_gains(models: Mapping[str, Any]) -> dict[str, float]:
-    """Each model's steady-state change of its output per unit of command, B(1)/A(1)
-    (K and W per unit of command)."""
+    """Each model's steady-state change of its output per unit of command, B(1)/A(1).
+
+    The change is in the output's unit per unit of command (K for a temperature, W for a power).
+    """
     out = {}
     for name, model in models.items():
         a = float(np.sum(model.a_poly_))
@@ -233,8 +243,11 @@ def static_gains(models: Mapping[str, Any]) -> dict[str, float]:
 
 
 def step_commands(frame: pd.DataFrame, start: float, n_steps: int, dt: float) -> np.ndarray:
-    """The applied command of a 1 s grid (:func:`_grid`) averaged over each of ``n_steps``
-    plant steps of ``dt`` from ``start``: what the virtual plant is driven with. [-]"""
+    """The applied command of a 1 s grid averaged over each of ``n_steps`` plant steps [-].
+
+    The grid is :func:`_grid`'s; the steps are of ``dt`` from ``start``: what the virtual plant is
+    driven with.
+    """
     seconds = np.arange(int(start), int(start + n_steps * dt))
     values = frame["command"].reindex(seconds).ffill().bfill().to_numpy(dtype=float)
     return values.reshape(n_steps, round(dt)).mean(axis=1)
@@ -457,9 +470,11 @@ def write_log_identification(
     meta: dict[str, Any] | None = None,
 ) -> str:
     """
-    ``hvaclab identify --data LOG``: identify, then write ``orders.csv`` (the unit's order
-    search), ``model.json`` (the unit's model, for ``hvaclab run --model``), ``samples.csv``
-    (the unit's and the virtual plant's samples) and ``mismatch.json`` to ``folder``.
+    ``hvaclab identify --data LOG``: identify, then write the results to ``folder``.
+
+    The files are ``orders.csv`` (the unit's order search), ``model.json`` (the unit's model, for
+    ``hvaclab run --model``), ``samples.csv`` (the unit's and the virtual plant's samples) and
+    ``mismatch.json``.
 
     Returns
     -------

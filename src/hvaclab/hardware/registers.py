@@ -173,7 +173,8 @@ class RegisterMap:
     def spans(self) -> list[tuple[int, list[Register]]]:
         """Contiguous runs of input registers, one Modbus read each: ``(address, registers)``.
 
-        Only registers that touch are merged (a gap may be an address the unit refuses)."""
+        Only registers that touch are merged (a gap may be an address the unit refuses).
+        """
         regs = sorted(self.input.values(), key=lambda r: r.address)
         out: list[tuple[int, list[Register]]] = []
         for reg in regs:
@@ -258,8 +259,10 @@ def _table(
     values: Any, names: Mapping[str, str], section: str, path: str,
     defaults: Mapping[str, Any] | None = None,
 ) -> dict[str, Register]:  # fmt: skip
-    """One section's registers, checked: known names, valid entries (each table entry over
-    ``defaults``), no two sharing an address."""
+    """One section's registers, checked: known names, valid entries, no two sharing an address.
+
+    Each table entry is read over ``defaults``.
+    """
     if not isinstance(values, Mapping):
         raise ConfigError(f"{path}: [{section}] must be a table")
     unknown = sorted(set(values) - set(names))

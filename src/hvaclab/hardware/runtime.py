@@ -91,7 +91,7 @@ class Schedule:
         return tuple(dict.fromkeys(cid for cid, _ in self.blocks))
 
     def at(self, time: float) -> str:
-        """The controller in charge at ``time`` (the unit's clock). [s]"""
+        """The controller in charge at ``time`` (the unit's clock) [s]."""
         total = sum(length for _, length in self.blocks)
         t = time % total if self.repeat and math.isfinite(total) else time
         for cid, length in self.blocks:
@@ -103,10 +103,11 @@ class Schedule:
 
 class Excitation(Controller):
     """
-    An identification experiment on a unit (``hvaclab run --excitation SIGNAL``): the
-    excitation :func:`hvaclab.ident.excitation.excitation` makes for the virtual plant's
-    design stage, played open loop through the runtime (with its fail-safe and log), one level
-    per sample of the unit's clock. ``hvaclab identify --data LOG`` identifies from its log.
+    An identification experiment on a unit (``hvaclab run --excitation SIGNAL``).
+
+    The excitation :func:`hvaclab.ident.excitation.excitation` makes for the virtual plant's design
+    stage, played open loop through the runtime (with its fail-safe and log), one level per sample
+    of the unit's clock. ``hvaclab identify --data LOG`` identifies from its log.
 
     Parameters
     ----------
@@ -196,8 +197,10 @@ def build_controllers(
     model: str | Path | None = None,
 ) -> tuple[dict[str, Controller], dict[str, Design]]:
     """
-    The controllers of a run, built from their specs; each design they name is run once on
-    ``plant`` (the simulated plant: the model a unit starts from), or read from ``model``.
+    The controllers of a run, built from their specs.
+
+    Each design they name is run once on ``plant`` (the simulated plant: the model a unit starts
+    from), or read from ``model``.
 
     Returns
     -------
@@ -220,8 +223,10 @@ def build_controllers(
 
 
 class _Clock:
-    """The unit's clock as the runtime sees it, and a wall-time estimate of when it reaches a
-    given time (to sleep until a deadline instead of polling)."""
+    """The unit's clock as the runtime sees it, and when in wall time it reaches a given time.
+
+    The estimate lets the runtime sleep until a deadline instead of polling.
+    """
 
     def __init__(self) -> None:
         self.time: float | None = None
@@ -247,15 +252,18 @@ class _Clock:
         return (t1 - t0) / (w1 - w0) if w1 > w0 and t1 > t0 else None
 
     def estimate(self, wall: float) -> float:
-        """The clock now, extrapolated from the last change. [s]"""
+        """The clock now, extrapolated from the last change [s]."""
         if self.time is None:
             return math.nan
         rate = self.rate or 0.0
         return self.time + rate * (wall - self.changed_wall)
 
     def wall_until(self, time: float, wall: float) -> float:
-        """Wall seconds until the clock shows ``time`` (a short poll while the rate is unknown:
-        the first reads after a start, when an accelerated clock moves fastest against it)."""
+        """Wall seconds until the clock shows ``time``.
+
+        A short poll while the rate is unknown: the first reads after a start, when an accelerated
+        clock moves fastest against it.
+        """
         rate = self.rate
         if rate is None or self.time is None:
             return 0.001 if wall - self.changed_wall < 1.0 else 0.02
@@ -480,9 +488,11 @@ class Runtime:
 
     @staticmethod
     def controllers_command_min(controller: Controller) -> float | None:
-        """The smallest running command a controller was built with
-        (:func:`~hvaclab.control.base.command_min_of`; None: it declares none, and its
-        commands are held to [0, 1], the unit's own minimum applying). [-]"""
+        """The smallest running command a controller was built with [-].
+
+        From :func:`~hvaclab.control.base.command_min_of`; None: it declares none, and its commands
+        are held to [0, 1], the unit's own minimum applying.
+        """
         return command_min_of(controller)
 
     # -- the loop ---------------------------------------------------------------------------
@@ -579,8 +589,10 @@ class Runtime:
         return self.stop_reason or "stopped"
 
     def _update_chamber(self, now: float) -> None:
-        """Write the chamber's set-point of this period; a failure is an alarm (not a
-        fail-safe: the unit is safe under its controller), retried next period."""
+        """Write the chamber's set-point of this period (a failure: an alarm, retried next period).
+
+        Not a fail-safe: the unit is safe under its controller.
+        """
         assert self.chamber is not None
         period = self.chamber.map.period
         instant = math.floor(now / period + 1e-9) * period

@@ -1,6 +1,7 @@
 """
-System identification: ARX models, their quality measures, the order search and the
-state-space form the controllers use.
+System identification: ARX models, their quality measures, the order search, the state space.
+
+The state-space form is the one the controllers use.
 
 Typical use (the ``hvaclab identify`` pipeline)::
 

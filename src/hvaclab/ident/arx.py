@@ -196,9 +196,10 @@ class ArxModel:
 
     def fit_records(self, records) -> ArxModel:
         """
-        Estimate the coefficients from several records (experiments) at once: each record
-        gives its own regressors (no sample of one is a lag of another), and one least-squares
-        problem is solved over all of them (MATLAB's ``merge`` of data sets).
+        Estimate the coefficients from several records (experiments) at once.
+
+        Each record gives its own regressors (no sample of one is a lag of another), and one
+        least-squares problem is solved over all of them (MATLAB's ``merge`` of data sets).
 
         Parameters
         ----------
@@ -298,7 +299,7 @@ class ArxModel:
 
     @property
     def a_poly_(self) -> np.ndarray:
-        """:math:`A(q)` as ``[1, a_1, ..., a_na]``, coefficients of :math:`q^0, q^{-1}, \\dots`."""
+        r""":math:`A(q)` as ``[1, a_1, ..., a_na]``, coefficients of :math:`q^0, q^{-1}, \dots`."""
         self._check_fitted()
         return np.concatenate(([1.0], self.a_))
 
@@ -310,7 +311,7 @@ class ArxModel:
 
     @property
     def pole_max_(self) -> float:
-        """Largest pole modulus (0 for an FIR model); below 1 the model is stable. [-]"""
+        """Largest pole modulus (0 for an FIR model); below 1 the model is stable [-]."""
         poles = self.poles_
         return float(np.max(np.abs(poles))) if poles.size else 0.0
 
@@ -321,8 +322,10 @@ class ArxModel:
 
     @property
     def b_poly_(self) -> list[np.ndarray]:
-        """Each :math:`B_j(q)` as coefficients of :math:`q^0, q^{-1}, \\dots`, leading zeros
-        included (``nk_[j]`` of them)."""
+        r"""Each :math:`B_j(q)` as coefficients of :math:`q^0, q^{-1}, \dots`.
+
+        Leading zeros included (``nk_[j]`` of them).
+        """
         self._check_fitted()
         return [np.concatenate((np.zeros(k), b)) for k, b in zip(self.nk_, self.b_, strict=True)]
 

@@ -1,6 +1,7 @@
 """
-Excitation signals for identification runs (:func:`hvaclab.design.run_excitation` runs them
-on a plant).
+Excitation signals for identification runs.
+
+:func:`hvaclab.design.run_excitation` runs them on a plant.
 
 The study identified its model from one 48 h simulation with a full-amplitude step of the
 compressor command (seed section 3.2). hvaclab offers that step and two richer signals:

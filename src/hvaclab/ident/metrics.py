@@ -1,6 +1,7 @@
 r"""
-Quality measures of identified models, with the MATLAB System Identification Toolbox's
-definitions.
+Quality measures of identified models.
+
+The definitions are the MATLAB System Identification Toolbox's.
 
 All functions are pure and vectorised: ``loss``, ``n_samples`` and ``n_params`` may be scalars
 or arrays that broadcast. ``loss`` is the determinant of the residual covariance
@@ -145,7 +146,8 @@ def naic(loss, n_samples, n_params):
 
 def aic(loss, n_samples, n_params, n_outputs=1):
     r"""
-    Raw Akaike information criterion,
+    Raw Akaike information criterion.
+
     :math:`N \log V + 2 d + N n_y (\log 2\pi + 1)`.
 
     Parameters
@@ -212,7 +214,8 @@ def aicc(loss, n_samples, n_params, n_outputs=1):
 
 def bic(loss, n_samples, n_params, n_outputs=1):
     r"""
-    Bayesian information criterion,
+    Bayesian information criterion.
+
     :math:`N \log V + N (n_y \log 2\pi + 1) + d \log N`.
 
     Parameters
@@ -243,8 +246,9 @@ def bic(loss, n_samples, n_params, n_outputs=1):
 
 def fit_percent(y, y_hat):
     r"""
-    Normalised root-mean-square fit, :math:`100 (1 - \lVert y - \hat y\rVert /
-    \lVert y - \bar y\rVert)`, per output column.
+    Normalised root-mean-square fit, per output column.
+
+    :math:`100 (1 - \lVert y - \hat y\rVert / \lVert y - \bar y\rVert)`.
 
     Parameters
     ----------

@@ -1,6 +1,8 @@
 r"""
-Output-error (OE) estimation: the ARX structure's coefficients refined to minimise the
-*simulation* error instead of the one-step equation error.
+Output-error (OE) estimation: ARX coefficients refined to minimise the *simulation* error.
+
+The ARX structure's coefficients, refined to minimise the simulation error instead of the one-step
+equation error.
 
 An ARX fit minimises :math:`\sum (A(q) y - B(q) u)^2`, which weights the residual by
 :math:`A(q)`, a high-pass filter for a slow thermal system: it fits the fast dynamics and
@@ -44,8 +46,9 @@ _RESID_MAX = 1e6
 
 class OutputErrorModel(ArxModel):
     r"""
-    MISO output-error model :math:`y = \sum_j B_j/F\, u_j + e`, estimated by minimising the
-    simulation error from the ARX estimate.
+    MISO output-error model :math:`y = \sum_j B_j/F\, u_j + e`.
+
+    Estimated by minimising the simulation error from the ARX estimate.
 
     Parameters and attributes are those of :class:`~hvaclab.ident.arx.ArxModel` (``a_`` holds
     the coefficients of :math:`F(q)`), with these differences:
@@ -94,10 +97,12 @@ class OutputErrorModel(ArxModel):
 
     def _sim_jacobian(self, theta, y: np.ndarray, u: np.ndarray, resid=None) -> np.ndarray:
         r"""
-        Exact Jacobian of :meth:`_sim_residuals`: with the initial conditions fixed,
+        Exact Jacobian of :meth:`_sim_residuals`.
+
+        With the initial conditions fixed,
         :math:`F(q)\,\partial\hat y/\partial f_i = -q^{-i}\hat y` and
-        :math:`F(q)\,\partial\hat y/\partial b_{j,i} = q^{-n_{k,j}-i+1} u_j`, all columns
-        filtered by :math:`1/F(q)` in one call (:func:`~hvaclab.model.filters.all_pole`).
+        :math:`F(q)\,\partial\hat y/\partial b_{j,i} = q^{-n_{k,j}-i+1} u_j`, all columns filtered
+        by :math:`1/F(q)` in one call (:func:`~hvaclab.model.filters.all_pole`).
         """
         n, na = self.n_lags_, len(self.a_)
         n_total = y.shape[0]
@@ -146,9 +151,10 @@ class OutputErrorModel(ArxModel):
 
     def fit_records(self, records) -> OutputErrorModel:
         """
-        :meth:`fit` over several records (experiments): the ARX start from all of them
-        (:meth:`ArxModel.fit_records`), then the summed simulation error of every record,
-        each simulated from its own first samples.
+        :meth:`fit` over several records (experiments).
+
+        The ARX start from all of them (:meth:`ArxModel.fit_records`), then the summed simulation
+        error of every record, each simulated from its own first samples.
 
         Parameters
         ----------
@@ -216,8 +222,9 @@ class OutputErrorModel(ArxModel):
 
     def predict(self, y, u, horizon: int | float | None = 1) -> np.ndarray:
         """
-        The model's prediction over a record: for an output-error model every k-step
-        predictor is the simulation from the first ``n_lags_`` samples (the horizon is
+        The model's prediction over a record: its simulation from the first ``n_lags_`` samples.
+
+        For an output-error model every k-step predictor is that simulation (the horizon is
         checked, then ignored).
 
         See :meth:`ArxModel.predict` for the parameters and the return value.

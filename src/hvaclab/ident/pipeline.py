@@ -1,6 +1,7 @@
 """
-The identification study on data: order search, chosen model, state space (arrays in, models
-out). :func:`hvaclab.design.identification` runs the excitation on a plant first.
+The identification study on data: order search, chosen model, state space.
+
+Arrays in, models out. :func:`hvaclab.design.identification` runs the excitation on a plant first.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ class IdentificationResult:
 
     @property
     def sample_time(self) -> float:
-        """[s]"""
+        """The sample time of the identified models [s]."""
         return self.system.sample_time
 
     def poles(self) -> dict[str, np.ndarray]:
@@ -55,7 +56,7 @@ class IdentificationResult:
         return {name: model.poles_ for name, model in self.models.items()}
 
     def pole_max(self) -> dict[str, float]:
-        """The largest pole modulus of each output's model (below 1: stable). [-]"""
+        """The largest pole modulus of each output's model (below 1: stable) [-]."""
         return {name: model.pole_max_ for name, model in self.models.items()}
 
     def predictions(self) -> pd.DataFrame:

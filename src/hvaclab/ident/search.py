@@ -1,6 +1,7 @@
 """
-Grid search over ARX structures (na, nb, nk) for several outputs, and the choice of one
-structure shared by all outputs, as in the study's identification (its Table 2).
+Grid search over ARX structures (na, nb, nk) for several outputs, and one structure for all.
+
+The structure shared by all outputs is chosen as in the study's identification (its Table 2).
 
 Each output gets its own MISO ARX model on the same inputs. The record is split in time:
 the first ``train_fraction`` (70 %) estimates the model and gives the information criteria
@@ -141,13 +142,15 @@ class ArxStructure:
 
     @property
     def n_params(self) -> int:
-        """Free parameters of one output's model, ``na + nb * n_inputs``. [-]"""
+        """Free parameters of one output's model, ``na + nb * n_inputs`` [-]."""
         return self.na + self.nb * len(self.nk_per_input)
 
     def model(self, estimator: str = "arx") -> ArxModel:
         """
-        An unfitted model with this structure: an :class:`ArxModel` (``estimator="arx"``) or
-        an :class:`~hvaclab.ident.oe.OutputErrorModel` (``"oe"``).
+        An unfitted model with this structure.
+
+        An :class:`ArxModel` (``estimator="arx"``) or an
+        :class:`~hvaclab.ident.oe.OutputErrorModel` (``"oe"``).
         """
         if estimator not in ESTIMATORS:
             raise ConfigError(f"unknown estimator {estimator!r}; expected one of {ESTIMATORS}")
@@ -395,9 +398,10 @@ def record_search(
     fit_tolerance: float = 0.0,
 ) -> SearchResult:
     """
-    Choose one output's structure with separate experiments: estimate on some records,
-    score by simulation FIT on others (cross-validation on independent data, where
-    :func:`order_search` splits one record in time).
+    Choose one output's structure with separate experiments.
+
+    Estimate on some records, score by simulation FIT on others (cross-validation on independent
+    data, where :func:`order_search` splits one record in time).
 
     Parameters
     ----------
@@ -605,8 +609,10 @@ def structure_rows(table: pd.DataFrame, structure: ArxStructure) -> pd.DataFrame
 
 def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     """
-    Per structure: MATLAB's multi-output FPE and nAIC (the study's units), the mean simulation
-    test FIT over outputs, and whether every output's model is stable.
+    Per structure: multi-output FPE and nAIC, mean test FIT, and stability.
+
+    MATLAB's multi-output FPE and nAIC (the study's units), the mean simulation test FIT over
+    outputs, and whether every output's model is stable.
 
     Parameters
     ----------

@@ -1,6 +1,8 @@
 """
-Interfaces to the ecosystem: the plant as a Gymnasium environment and as a BOPTEST-compatible
-HTTP service, and a client that drives any hvaclab controller against a BOPTEST server.
+Interfaces to the ecosystem: a Gymnasium environment, a BOPTEST service and a BOPTEST client.
+
+The plant as a Gymnasium environment and as a BOPTEST-compatible HTTP service, and a client that
+drives any hvaclab controller against a BOPTEST server.
 
 - :mod:`hvaclab.interfaces.gym`: ``hvaclab/ResidentialCooling-v0`` (needs ``hvaclab[gym]``);
 - :mod:`hvaclab.interfaces.boptest`: the ``residential_cooling`` test case behind BOPTEST's

@@ -203,7 +203,6 @@ class ResidentialCoolingEnv(gymnasium.Env):
         -------
         observation, info
         """
-
         super().reset(seed=seed)
         options = dict(options or {})
         temp = options.pop("temp_in", None)

@@ -1,6 +1,8 @@
 """
-Neutral model objects shared by identification, design and control: the state-space model and
-its JSON file format. This package imports nothing from the plant, identification or control.
+Neutral model objects shared by identification, design and control.
+
+The state-space model and its JSON file format. This package imports nothing from the plant,
+identification or control.
 """
 
 from __future__ import annotations

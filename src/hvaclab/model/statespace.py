@@ -173,11 +173,11 @@ class StateSpaceModel:
     __hash__ = None  # type: ignore[assignment]  # numpy fields: not hashable
 
     def poles(self) -> np.ndarray:
-        """Eigenvalues of ``A``: the model's poles. [-]"""
+        """Eigenvalues of ``A``: the model's poles [-]."""
         return np.linalg.eigvals(self.A) if self.n_states else np.zeros(0, dtype=complex)
 
     def pole_max(self) -> float:
-        """Largest pole modulus (0 without states); below 1 the model is stable. [-]"""
+        """Largest pole modulus (0 without states); below 1 the model is stable [-]."""
         poles = self.poles()
         return float(np.max(np.abs(poles))) if poles.size else 0.0
 
@@ -187,7 +187,7 @@ class StateSpaceModel:
 
     @property
     def n_states(self) -> int:
-        """Number of states ``n``. [-]"""
+        """Number of states ``n`` [-]."""
         return self.A.shape[0]
 
     def _signals(self, u, d):

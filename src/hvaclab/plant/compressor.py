@@ -108,7 +108,7 @@ def isentropic_efficiency(speed, pressure_ratio, params):
 
 
 def mass_flow(speed, density_suction, pressure_ratio, params):
-    """
+    r"""
     Refrigerant mass flow delivered by the compressor.
 
     Parameters
@@ -125,7 +125,7 @@ def mass_flow(speed, density_suction, pressure_ratio, params):
     Returns
     -------
     float or array
-        Mass flow, :math:`\\eta_v \\rho_{suc} V_d N`. [kg/s]
+        Mass flow, :math:`\eta_v \rho_{suc} V_d N`. [kg/s]
     """
     eta_v = volumetric_efficiency(speed, pressure_ratio, params)
     return eta_v * density_suction * params.displacement * np.asarray(speed, dtype=float)

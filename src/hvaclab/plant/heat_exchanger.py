@@ -63,7 +63,7 @@ UA_FLOW_EXPONENT = 0.8
 
 
 def effectiveness(ua, capacity_rate):
-    """
+    r"""
     Effectiveness of a coil whose refrigerant side is at a uniform saturation temperature.
 
     Parameters
@@ -76,7 +76,7 @@ def effectiveness(ua, capacity_rate):
     Returns
     -------
     float or array
-        :math:`1 - \\exp(-UA / C_{air})`. [-]
+        :math:`1 - \exp(-UA / C_{air})`. [-]
     """
     return -np.expm1(-np.asarray(ua, dtype=float) / capacity_rate)
 
@@ -114,7 +114,7 @@ def evaporator_heat(
     pressure,
     internal_ratio=INTERNAL_TO_AIR_RATIO,
 ):
-    """
+    r"""
     Sensible and latent heat the indoor coil takes from the room air, and its condensate.
 
     Parameters
@@ -141,16 +141,16 @@ def evaporator_heat(
 
     Notes
     -----
-    Dry: :math:`T_2 = T_1 - \\varepsilon (T_1 - T_e)` with :math:`\\varepsilon` from
+    Dry: :math:`T_2 = T_1 - \varepsilon (T_1 - T_e)` with :math:`\varepsilon` from
     :func:`effectiveness` on the whole UA. Wet: the apparatus dew point :math:`T_{adp}` from
-    :func:`apparatus_dew_point`, then :math:`T_2 = T_1 - \\varepsilon_a (T_1 - T_{adp})`,
-    :math:`W_2 = W_1 - \\varepsilon_a (W_1 - W_s(T_{adp}))` with the air side's
-    effectiveness :math:`\\varepsilon_a`; the one taking more heat from the air applies, the
+    :func:`apparatus_dew_point`, then :math:`T_2 = T_1 - \varepsilon_a (T_1 - T_{adp})`,
+    :math:`W_2 = W_1 - \varepsilon_a (W_1 - W_s(T_{adp}))` with the air side's
+    effectiveness :math:`\varepsilon_a`; the one taking more heat from the air applies, the
     switch smoothed over :data:`DRY_WET_BLEND` of the dry duty. The refrigerant absorbs
-    :math:`\\dot m_a (h_1 - h_2) - \\dot m_w c_w T_{adp}` (the condensate drains as liquid at the
+    :math:`\dot m_a (h_1 - h_2) - \dot m_w c_w T_{adp}` (the condensate drains as liquid at the
     surface temperature), split exactly into
-    :math:`\\dot Q_s = \\dot m_a (c_{p,a} + W_2 c_{p,v}) (T_1 - T_2)` and
-    :math:`\\dot Q_l = \\dot m_w (h_{fg,0} + c_{p,v} T_1 - c_w T_{adp})`.
+    :math:`\dot Q_s = \dot m_a (c_{p,a} + W_2 c_{p,v}) (T_1 - T_2)` and
+    :math:`\dot Q_l = \dot m_w (h_{fg,0} + c_{p,v} T_1 - c_w T_{adp})`.
     """
     temp_evap = np.asarray(temp_evap, dtype=float)
     temp_air_in = np.asarray(temp_air_in, dtype=float)
@@ -193,7 +193,7 @@ def apparatus_dew_point(
     pressure,
     internal_ratio=INTERNAL_TO_AIR_RATIO,
 ):
-    """
+    r"""
     Effective surface temperature of the indoor coil run wet (its apparatus dew point).
 
     Parameters are those of :func:`evaporator_heat`.
@@ -202,11 +202,11 @@ def apparatus_dew_point(
     -------
     float or array
         The temperature of saturated air whose enthalpy is the effective surface enthalpy
-        :math:`h_1 - \\dot Q / (\\dot m_a \\varepsilon_a)`. [°C]
+        :math:`h_1 - \dot Q / (\dot m_a \varepsilon_a)`. [°C]
 
     Notes
     -----
-    :math:`\\dot Q` is the wet duty of Braun, Klein and Mitchell (module notes); the slope
+    :math:`\dot Q` is the wet duty of Braun, Klein and Mitchell (module notes); the slope
     :math:`c_s` of the saturated-air enthalpy is the secant over :math:`[T_e, T_{adp}]`, found by
     a fixed number of substitutions (four; the slope changes by under 1e-6 after the third) so
     the result is a smooth function of its inputs.
@@ -232,13 +232,15 @@ def apparatus_dew_point(
 
 
 def _sat_enthalpy(temp, pressure):
-    """Enthalpy of saturated air (over liquid water). [J/kg]"""
+    """Enthalpy of saturated air (over liquid water) [J/kg]."""
     return enthalpy(temp, hum_ratio_sat(temp, pressure, over_ice=False))
 
 
 def _sat_temp_from_enthalpy(h, guess, pressure):
-    """Temperature of saturated air of enthalpy ``h``: Newton from ``guess``, six steps (the
-    saturation curve is smooth and convex; the step falls below 1e-10 K by the fourth)."""
+    """Temperature of saturated air of enthalpy ``h``: Newton from ``guess``, six steps.
+
+    The saturation curve is smooth and convex; the step falls below 1e-10 K by the fourth.
+    """
     temp = np.asarray(guess, dtype=float)
     for _ in range(6):
         value = _sat_enthalpy(temp, pressure)

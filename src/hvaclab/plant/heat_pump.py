@@ -116,8 +116,9 @@ class HeatPumpParams:
     @property
     def cycle(self) -> CycleParams:
         """
-        The fields the refrigerant-cycle solver reads (:class:`CycleParams`): what the
-        performance map is built from and cached by.
+        The fields the refrigerant-cycle solver reads (:class:`CycleParams`).
+
+        What the performance map is built from and cached by.
         """
         return CycleParams(**{name: getattr(self, name) for name in CYCLE_FIELDS})
 
@@ -129,9 +130,11 @@ class HeatPumpParams:
 @dataclass(frozen=True)
 class CycleParams:
     """
-    The unit's parameters that the refrigerant-cycle solver reads (:func:`solve_cycle`, its
-    compressor and coils): they alone fix the steady cycle, so the performance map is built
-    from them and cached by them (:func:`~hvaclab.plant.performance_map.performance_map`).
+    The unit's parameters that the refrigerant-cycle solver reads.
+
+    Those of :func:`solve_cycle`, its compressor and coils: they alone fix the steady cycle, so the
+    performance map is built from them and cached by them
+    (:func:`~hvaclab.plant.performance_map.performance_map`).
 
     Take it from a unit: ``HeatPumpParams(...).cycle``. Each field is the
     :class:`HeatPumpParams` field of the same name, with its unit and range; the others (fan

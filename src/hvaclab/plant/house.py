@@ -1,6 +1,7 @@
 r"""
-The house: ISO 13790 five-resistance, one-capacitance network with an air node, built from
-geometry, and its solar and internal gains.
+The house: ISO 13790 five-resistance, one-capacitance network with an air node.
+
+The network is built from geometry, with its solar and internal gains.
 
 ISO 13790's simple hourly method (5R1C) has one thermal capacitance, the building mass, and
 treats the indoor air and the central surface node as massless. A cooling loop that reacts
@@ -179,29 +180,29 @@ class HouseParams:
 
     @property
     def footprint(self) -> float:
-        """Ground-floor area, also the roof's plan area. [m2]"""
+        """Ground-floor area, also the roof's plan area [m2]."""
         return self.floor_area / self.storeys
 
     @property
     def volume(self) -> float:
-        """Conditioned air volume. [m3]"""
+        """Conditioned air volume [m3]."""
         return self.floor_area * self.storey_height
 
     @property
     def facade_lengths(self) -> dict[str, float]:
-        """Length of each facade. [m]"""
+        """Length of each facade [m]."""
         width = np.sqrt(self.footprint / self.aspect_ratio)
         length = self.aspect_ratio * width
         return {"north": length, "south": length, "east": width, "west": width}
 
     @property
     def wall_area_gross(self) -> float:
-        """Facade area including windows. [m2]"""
+        """Facade area including windows [m2]."""
         return sum(self.facade_lengths.values()) * self.storey_height * self.storeys
 
     @property
     def window_areas(self) -> dict[str, float]:
-        """Glazed area of each facade. [m2]"""
+        """Glazed area of each facade [m2]."""
         return {
             "north": self.window_area_north,
             "east": self.window_area_east,
@@ -211,12 +212,12 @@ class HouseParams:
 
     @property
     def window_area(self) -> float:
-        """Total glazed area. [m2]"""
+        """Total glazed area [m2]."""
         return sum(self.window_areas.values())
 
     @property
     def roof_area(self) -> float:
-        """Roof surface area (the footprint over the cosine of the slope). [m2]"""
+        """Roof surface area (the footprint over the cosine of the slope) [m2]."""
         return self.footprint / np.cos(np.radians(self.roof_tilt))
 
 
@@ -315,7 +316,7 @@ class HouseNetwork:
 
     @property
     def ua(self) -> float:
-        """Steady-state conductance from the indoor air to outdoor air and ground. [W/K]"""
+        """Steady-state conductance from the indoor air to outdoor air and ground [W/K]."""
         # Eliminate the surface and mass nodes: series/parallel reduction.
         h_mass_out = self.h_em + self.h_eg
         h_surface_out = self.h_win + 1.0 / (1.0 / self.h_ms + 1.0 / h_mass_out)
@@ -323,7 +324,7 @@ class HouseNetwork:
 
     @property
     def time_constant(self) -> float:
-        """Mass capacity over the overall conductance, ISO 13790's building time constant. [s]"""
+        """Mass capacity over the overall conductance, ISO 13790's building time constant [s]."""
         return self.cap_mass / self.ua
 
     def continuous(self):
@@ -357,7 +358,7 @@ class HouseNetwork:
         return a, b, c_s
 
     def discretise(self, dt: float):
-        """
+        r"""
         Exact zero-order-hold discretisation, with the matrices of the step averages.
 
         Parameters
@@ -374,9 +375,9 @@ class HouseNetwork:
 
         Notes
         -----
-        With :math:`M = [[A, I, 0], [0, 0, I], [0, 0, 0]]`, :math:`e^{M \\Delta t}` holds
-        :math:`e^{A\\Delta t}`, :math:`\\Gamma_1 = \\int_0^{\\Delta t} e^{As} ds` and
-        :math:`\\Gamma_2 = \\int_0^{\\Delta t}\\int_0^\\tau e^{As} ds\\, d\\tau`; then
+        With :math:`M = [[A, I, 0], [0, 0, I], [0, 0, 0]]`, :math:`e^{M \Delta t}` holds
+        :math:`e^{A\Delta t}`, :math:`\Gamma_1 = \int_0^{\Delta t} e^{As} ds` and
+        :math:`\Gamma_2 = \int_0^{\Delta t}\int_0^\tau e^{As} ds\, d\tau`; then
         ``bd`` = Γ1 B, ``am`` = Γ1/Δt, ``bm`` = Γ2 B/Δt.
         """
         a, b, _ = self.continuous()
@@ -438,7 +439,7 @@ def house_network(params: HouseParams) -> HouseNetwork:
 
 
 def solar_gains(params: HouseParams, weather, seconds) -> dict[str, np.ndarray]:
-    """
+    r"""
     Solar heat gains through the windows and on the opaque envelope.
 
     Parameters
@@ -459,12 +460,12 @@ def solar_gains(params: HouseParams, weather, seconds) -> dict[str, np.ndarray]:
     Notes
     -----
     Facade and roof irradiance from pvlib's isotropic-sky transposition with ground albedo
-    0.2. Windows: :math:`\\Phi = \\sum A_w (1 - F_F) g_n F_{sh} (I_b K_b + I_s K_s + I_g K_g)`
+    0.2. Windows: :math:`\Phi = \sum A_w (1 - F_F) g_n F_{sh} (I_b K_b + I_s K_s + I_g K_g)`
     with the beam's incidence angle modifier :math:`K_b` (pvlib ``iam.physical`` of a glass
     pane, n = 1.526, per pane of :data:`GLAZING_PANES`) and its sky and ground diffuse
     averages :math:`K_s, K_g` (``iam.marion_diffuse``); opaque elements
-    (ISO 13790, 11.3.4): :math:`\\Phi = \\sum \\alpha R_{se} U A I - F_r R_{se} U A h_r
-    \\Delta\\theta_{er}` with :math:`F_r` = 1 for the roof and 0.5 for walls.
+    (ISO 13790, 11.3.4): :math:`\Phi = \sum \alpha R_{se} U A I - F_r R_{se} U A h_r
+    \Delta\theta_{er}` with :math:`F_r` = 1 for the roof and 0.5 for walls.
 
     Times closer together than :data:`SOLAR_GRID` are computed on that grid and interpolated
     linearly (the sun moves 0.25 degrees a minute; the weather's irradiance is hourly or

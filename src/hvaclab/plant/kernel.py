@@ -1,6 +1,8 @@
 """
-The plant's time loop compiled with numba: the same arithmetic as
-:func:`hvaclab.plant.reference.run_steps`, in the same order, on numpy arrays.
+The plant's time loop compiled with numba.
+
+The same arithmetic as :func:`hvaclab.plant.reference.run_steps`, in the same order, on numpy
+arrays.
 
 The pure-Python loop stays the reference (``Plant(fast=False)``); ``tests/test_kernel.py``
 checks that both give the same trajectory to 1e-9 for constant, stepped and cycling commands.
@@ -128,9 +130,11 @@ def _run_steps(
     log,
 ):  # pragma: no cover - compiled; tested against the reference loop
     """
-    Simulate ``n`` plant steps from step ``k0``, updating ``state`` in place and writing one
-    column of ``log`` (rows in ``Plant``'s log order) per step; ``commands`` and ``targets``
-    hold one value per step, or one value held over all ``n``. Returns the next step index.
+    Simulate ``n`` plant steps from step ``k0``; returns the next step index.
+
+    It updates ``state`` in place and writes one column of ``log`` (rows in ``Plant``'s log order)
+    per step; ``commands`` and ``targets`` hold one value per step, or one value held over all
+    ``n``.
     """
     dt = par[PAR_DT]
     speed_min = par[PAR_SPEED_MIN]
@@ -244,8 +248,10 @@ def _run_steps(
 def _interpolate_points(  # pragma: no cover - compiled; tested against the numpy version
     speed, temp_in, temp_out, hum_in, lower, step, shape, table
 ):
-    """Quadrilinear interpolation of the two columns of ``table`` at many points (clamped),
-    as :meth:`~hvaclab.plant.performance_map.PerformanceMap.interpolate` does."""
+    """Quadrilinear interpolation of the two columns of ``table`` at many points (clamped).
+
+    As :meth:`~hvaclab.plant.performance_map.PerformanceMap.interpolate` does.
+    """
     n = speed.shape[0]
     out = np.empty((n, 2))
     n0, n1, n2, n3 = shape[0], shape[1], shape[2], shape[3]

@@ -1,7 +1,8 @@
 """
-The compiled time loop's inputs (:func:`hvaclab.plant.kernel.run_steps`): the unit's, the
-house's and the discretised network's constants packed into the kernel's parameter vector, and
-the performance map's grid and node table in the layout the kernel reads.
+The compiled time loop's inputs (:func:`hvaclab.plant.kernel.run_steps`).
+
+The unit's, the house's and the discretised network's constants packed into the kernel's parameter
+vector, and the performance map's grid and node table in the layout the kernel reads.
 
 Both time loops write the same log, one row per :data:`LOG_NAMES` entry.
 """

@@ -148,9 +148,10 @@ class PerformanceMap:
 
     def loop_interpolator(self):
         """
-        A scalar interpolator for time loops: ``f(speed, temp_in, temp_out, hum_in)`` returns
-        ``(power_sens, power_lat, cond_rate, power_comp, fan_out_fraction)`` as floats
-        (clamped to the grid).
+        A scalar interpolator for time loops (clamped to the grid).
+
+        ``f(speed, temp_in, temp_out, hum_in)`` returns
+        ``(power_sens, power_lat, cond_rate, power_comp, fan_out_fraction)`` as floats.
 
         Pure Python on a flat list of tuples: about 6 us a call, against about 60 us for a
         numpy or scipy call on a single point.

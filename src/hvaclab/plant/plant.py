@@ -51,8 +51,10 @@ OPERATIVE_AIR, OPERATIVE_SURFACE = 0.3, 0.7
 
 def fan_heat_to_room(speed_rps, params: HeatPumpParams) -> np.ndarray:
     """
-    Heat the indoor fan releases into the room air: its electrical power while the compressor
-    runs (cubic in the air flow, which is linear in speed from its minimum fraction). [W]
+    Heat the indoor fan releases into the room air [W].
+
+    Its electrical power while the compressor runs (cubic in the air flow, which is linear in speed
+    from its minimum fraction).
 
     Parameters
     ----------
@@ -267,9 +269,10 @@ class Plant:
 
     def state(self) -> PlantState:
         """
-        The state now, as a :class:`~hvaclab.plant.state.PlantState`: a plant over the weather
-        from now on, reset to it, continues this one exactly (the same trajectory and
-        observations as this plant's own continuation, to rounding).
+        The state now, as a :class:`~hvaclab.plant.state.PlantState`.
+
+        A plant over the weather from now on, reset to it, continues this one exactly (the same
+        trajectory and observations as this plant's own continuation, to rounding).
 
         Returns
         -------
@@ -293,7 +296,7 @@ class Plant:
 
     @property
     def time(self) -> float:
-        """Time since the start of the period. [s]"""
+        """Time since the start of the period [s]."""
         return self.k * self.dt
 
     @property
@@ -395,9 +398,11 @@ class Plant:
             self._simulate_reference(commands)
 
     def _simulate_fast(self, commands, targets=None, n: int | None = None) -> None:
-        """The compiled loop (:func:`hvaclab.plant.kernel.run_steps`) on the same state;
-        ``targets``, the commands' speeds, are computed here unless given; ``n`` steps of one
-        held command if ``commands`` holds one value."""
+        """The compiled loop (:func:`hvaclab.plant.kernel.run_steps`) on the same state.
+
+        ``targets``, the commands' speeds, are computed here unless given; ``n`` steps of one held
+        command if ``commands`` holds one value.
+        """
         values = np.asarray(commands, dtype=float)
         n = values.size if n is None else n
         if targets is None:
@@ -427,8 +432,7 @@ class Plant:
             self._last_power_elec = float(log["power_comp"][k - 1]) + fans + hp.power_controls
 
     def _simulate_reference(self, commands: list[float]) -> None:
-        """The pure-Python reference loop (:func:`hvaclab.plant.reference.run_steps`) on the
-        same state."""
+        """The pure-Python loop (:func:`hvaclab.plant.reference.run_steps`) on the same state."""
         hp = self.heat_pump
         if self._step_lists is None:  # pure-Python floats for the reference loop
             self._step_lists = tuple(values.tolist() for values in self._steps)
@@ -462,8 +466,9 @@ class Plant:
 
     def trace(self, start: int) -> dict[str, np.ndarray]:
         """
-        The indoor air temperature and electrical power since step ``start``, without building
-        the time series (what a reward or a per-step KPI needs, cheaply).
+        The indoor air temperature and electrical power since step ``start``.
+
+        Without building the time series: what a reward or a per-step KPI needs, cheaply.
 
         Parameters
         ----------
@@ -492,8 +497,9 @@ class Plant:
 
     def result(self) -> PlantResult:
         """
-        The run so far as a :class:`~hvaclab.plant.result.PlantResult` (time series of the
-        simulated steps).
+        The run so far as a :class:`~hvaclab.plant.result.PlantResult`.
+
+        The time series of the simulated steps.
 
         Raises
         ------

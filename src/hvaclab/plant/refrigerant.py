@@ -119,8 +119,10 @@ class CycleProperties:
 
 def cache_dir() -> Path:
     """
-    Folder where hvaclab keeps tables it computed once (``$HVACLAB_CACHE_DIR`` if set, else
-    ``~/.cache/hvaclab``). Deleting it is always safe: the tables are rebuilt on demand.
+    Folder where hvaclab keeps tables it computed once.
+
+    ``$HVACLAB_CACHE_DIR`` if set, else ``~/.cache/hvaclab``. Deleting it is always safe: the
+    tables are rebuilt on demand.
     """
     env = os.environ.get("HVACLAB_CACHE_DIR")
     return Path(env) if env else Path.home() / ".cache" / "hvaclab"
@@ -128,8 +130,9 @@ def cache_dir() -> Path:
 
 def source_digest(*modules: str) -> str:
     """
-    A short hash of the source of some hvaclab modules, for cache keys: a change to the
-    physics code then invalidates what was computed with the old code.
+    A short hash of the source of some hvaclab modules, for cache keys.
+
+    A change to the physics code then invalidates what was computed with the old code.
 
     Parameters
     ----------

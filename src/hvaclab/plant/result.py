@@ -1,6 +1,8 @@
 """
-The result of a plant run (:class:`PlantResult`): its time series, final state and the
-parameters that produced it, with its energies, energy balances and summary.
+The result of a plant run (:class:`PlantResult`).
+
+Its time series, final state and the parameters that produced it, with its energies, energy
+balances and summary.
 """
 
 from __future__ import annotations
@@ -50,8 +52,9 @@ class PlantResult:
 
     def since(self, seconds: float) -> PlantResult:
         """
-        The part of the run from ``seconds`` on (the test window after a warm-up), its index
-        counted from there; ``final`` is the run's.
+        The part of the run from ``seconds`` on (the test window after a warm-up).
+
+        Its index is counted from there; ``final`` is the run's.
 
         Parameters
         ----------
@@ -71,11 +74,11 @@ class PlantResult:
 
     @property
     def hours(self) -> float:
-        """Simulated duration. [h]"""
+        """Simulated duration [h]."""
         return len(self.timeseries) * self.dt / SECONDS_PER_HOUR
 
     def energy(self, column: str) -> float:
-        """Time integral of a power column. [kWh]"""
+        """Time integral of a power column [kWh]."""
         return float(self.timeseries[column].sum() * self.dt / JOULES_PER_KWH)
 
     def energy_balance(self) -> dict[str, float]:
@@ -182,8 +185,9 @@ class PlantResult:
 
 def count_grid_exits(pmap: PerformanceMap, frame: pd.DataFrame) -> int:
     """
-    Running steps whose room or outdoor conditions lay outside the performance map (their
-    interpolation was clamped to its edge).
+    Running steps whose room or outdoor conditions lay outside the performance map.
+
+    Their interpolation was clamped to its edge.
 
     Parameters
     ----------

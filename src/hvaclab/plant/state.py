@@ -1,6 +1,8 @@
 """
-The plant's state: what a :class:`~hvaclab.plant.plant.Plant` starts from and what
-:meth:`~hvaclab.plant.plant.Plant.state` returns, so that windows of a long period chain exactly.
+The plant's state, so that windows of a long period chain exactly.
+
+What a :class:`~hvaclab.plant.plant.Plant` starts from and what
+:meth:`~hvaclab.plant.plant.Plant.state` returns.
 """
 
 from __future__ import annotations
@@ -14,8 +16,9 @@ from hvaclab.errors import ConfigError
 @dataclass(frozen=True)
 class PlantState:
     """
-    Initial state of the plant: by default the house's slow variables only, the unit off and
-    its coils at rest.
+    Initial state of the plant.
+
+    By default the house's slow variables only, the unit off and its coils at rest.
 
     The other fields carry the refrigerant side's state, so that a plant reset to
     :meth:`Plant.state` of another continues it exactly: consecutive windows of a long period

@@ -1,7 +1,8 @@
 """
-The unit's steady operation at fixed conditions (:func:`steady_state`): the refrigerant cycle
-solved directly, with the fans and controls the dynamic plant adds, as the plant reaches it
-when a command is held long enough.
+The unit's steady operation at fixed conditions (:func:`steady_state`).
+
+The refrigerant cycle solved directly, with the fans and controls the dynamic plant adds, as the
+plant reaches it when a command is held long enough.
 """
 
 from __future__ import annotations
@@ -50,7 +51,6 @@ def steady_state(
         The cycle's quantities (:func:`~hvaclab.plant.heat_pump.solve_cycle`) plus
         ``power_fans``, ``power_controls`` and ``power_elec`` [W] and ``cop`` [-].
     """
-
     hp = heat_pump or HeatPumpParams()
     rps = command_to_speed(check_command(speed), hp)
     if rps <= 0.0:

@@ -1,6 +1,4 @@
-"""
-Figures of plant runs. Each function takes optional Axes and returns the Axes it drew on.
-"""
+"""Figures of plant runs. Each function takes optional Axes and returns the Axes it drew on."""
 
 from __future__ import annotations
 
@@ -48,10 +46,11 @@ _TIME_MARGINS = (0.8, 0.15, 0.7, 0.3, 0.22)
 
 def clock(seconds, start) -> np.ndarray:
     """
-    Plot positions for times ``seconds`` after ``start``: the weather's local clock time (as
-    matplotlib date numbers of naive local datetimes, so the axis reads day and hour as the
-    site's clocks did; :func:`clock_axis` labels it), or hours from the start where no start
-    is known.
+    Plot positions for times ``seconds`` after ``start``: local clock time, or hours.
+
+    The weather's local clock time, as matplotlib date numbers of naive local datetimes, so the
+    axis reads day and hour as the site's clocks did (:func:`clock_axis` labels it); or hours from
+    the start where no start is known.
     """
     seconds = np.asarray(seconds, dtype=float)
     if start is None:
@@ -151,10 +150,12 @@ ENVELOPE_POINTS = 4000
 
 def envelope(x: np.ndarray, y: np.ndarray, points: int = ENVELOPE_POINTS):
     """
-    A long line reduced to what a figure can show: the samples split into ``points // 2``
-    consecutive buckets, each drawn by its minimum and its maximum in time order, so every
-    spike and every on/off edge stays visible (a 48 h run at 10 s has 17 280 samples for a
-    figure about 1000 pixels wide). Shorter lines are returned as they are.
+    A long line reduced to what a figure can show: each bucket's minimum and maximum.
+
+    The samples are split into ``points // 2`` consecutive buckets, each drawn by its minimum and
+    its maximum in time order, so every spike and every on/off edge stays visible (a 48 h run at
+    10 s has 17 280 samples for a figure about 1000 pixels wide). Shorter lines are returned as
+    they are.
 
     Returns
     -------
@@ -179,8 +180,10 @@ def envelope(x: np.ndarray, y: np.ndarray, points: int = ENVELOPE_POINTS):
 
 def save_figure(axes, path) -> None:
     """
-    Save the figure that holds ``axes`` to ``path`` (PNG, 110 dpi) and close it. The file is
-    written beside its destination and renamed into place, so a reader never sees half an image.
+    Save the figure that holds ``axes`` to ``path`` (PNG, 110 dpi) and close it.
+
+    The file is written beside its destination and renamed into place, so a reader never sees half
+    an image.
     """
     import matplotlib.pyplot as plt
 
@@ -393,8 +396,10 @@ def plot_weather(weather, ax=None):
 
 def plot_comparison(runs: dict, kpi_table: dict, setpoint: float, ax=None):
     """
-    The controllers side by side (the study's Fig. 17): signed temperature error against the
-    set-point as boxplots, electrical energy and discomfort as bars.
+    The controllers side by side (the study's Fig. 17).
+
+    Signed temperature error against the set-point as boxplots, electrical energy and discomfort as
+    bars.
 
     Parameters
     ----------
@@ -436,8 +441,10 @@ def plot_comparison(runs: dict, kpi_table: dict, setpoint: float, ax=None):
 
 
 def plot_savings(table, baseline: str, ax=None):
-    """Bars of the saving against the baseline per controller and climate, at the smallest
-    forecast error of each (from :func:`hvaclab.bench.sweep.savings_table`); returns the Axes."""
+    """Bars of the saving against the baseline per controller and climate; returns the Axes.
+
+    At the smallest forecast error of each (from :func:`hvaclab.bench.sweep.savings_table`).
+    """
     if ax is None:
         ax = _new_axes(1, 1, (9, 4.5))[0]
     flat = table.reset_index()
@@ -456,8 +463,10 @@ def plot_savings(table, baseline: str, ax=None):
 
 
 def plot_forecast(table, axes=None):
-    """Energy and discomfort against the forecast RMSE per controller, mean over climates
-    (from :func:`hvaclab.bench.sweep.forecast_table`); returns the two Axes."""
+    """Energy and discomfort against the forecast RMSE per controller; returns the two Axes.
+
+    The mean over climates (from :func:`hvaclab.bench.sweep.forecast_table`).
+    """
     if axes is None:
         axes = _new_axes(1, 2, (10, 4))
     flat = (

@@ -1,6 +1,7 @@
 """
-The benchmark's files: ``kpis.json``, ``kpis.csv``, ``timeseries/<id>.csv``, the figures and
-``report.html``, written as one unit.
+The benchmark's files, written as one unit.
+
+``kpis.json``, ``kpis.csv``, ``timeseries/<id>.csv``, the figures and ``report.html``.
 
 Everything is staged in a private folder inside ``out``, then moved in; ``report.html`` goes
 last, so a failure never leaves a fresh-looking report over stale or partial files. A rerun
@@ -58,8 +59,10 @@ def benchmark_provenance(
 
 
 def season_payload(result: BenchmarkResult) -> dict[str, Any] | None:
-    """A long run's month-by-month KPIs and weekly savings for ``kpis.json`` (None for a short
-    run)."""
+    """A long run's month-by-month KPIs and weekly savings for ``kpis.json``.
+
+    None for a short run.
+    """
     if not result.monthly:
         return None
     reference = reference_id()
@@ -91,8 +94,11 @@ def benchmark_payload(
     weather_source: str | None = None,
     house_preset: str | None = None,
 ) -> dict[str, Any]:
-    """What ``kpis.json`` holds: units, KPIs per controller, the failed controllers, the
-    recommendation, the run's settings, provenance."""
+    """What ``kpis.json`` holds.
+
+    Units, KPIs per controller, the failed controllers, the recommendation, the run's settings,
+    provenance.
+    """
     weather = result.weather
     limit = result.comfort_limit(max_discomfort)
     free = result.free_floating
@@ -291,8 +297,10 @@ def weather_job(staging: Path, weather) -> dict[Path, Callable[[Path], Any]]:
 def identification_job(
     staging: Path, study, weather, warmup_hours: float
 ) -> dict[Path, Callable[[Path], Any]]:
-    """``identification.png``'s job: the study's identification run, on the clock of the
-    period with its warm-up."""
+    """``identification.png``'s job: the study's identification run.
+
+    On the clock of the period with its warm-up.
+    """
     start = weather.start - pd.Timedelta(hours=warmup_hours)
     plot = functools.partial(fig.plot_identification_data, study.data, start=start)
     return {staging / "identification.png": functools.partial(_save_plot, plot)}
@@ -301,8 +309,10 @@ def identification_job(
 def run_jobs(
     staging: Path, cid: str, test, band, timeseries_format: str
 ) -> dict[Path, Callable[[Path], Any]]:
-    """One controller's figure (``run-<id>.png``) and time series (``timeseries/<id>``), from
-    its run over the test window."""
+    """One controller's figure (``run-<id>.png``) and time series (``timeseries/<id>``).
+
+    From its run over the test window.
+    """
     writer = io.write_frame_csv if timeseries_format == "csv" else io.write_parquet
     plot = functools.partial(fig.plot_plant_run, test.plant, band=band, title=cid)
     return {
@@ -314,8 +324,10 @@ def run_jobs(
 
 
 def start_figure_worker() -> None:
-    """A figure worker's start (:class:`~hvaclab.parallel.Background`'s ``initializer``):
-    matplotlib imported once, while the benchmark still runs."""
+    """A figure worker's start (:class:`~hvaclab.parallel.Background`'s ``initializer``).
+
+    matplotlib is imported once, while the benchmark still runs.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -324,9 +336,11 @@ def start_figure_worker() -> None:
 
 class EarlyFiles:
     """
-    A benchmark's files that need only part of it, started as their data come while the rest
-    still runs: the weather and identification figures, and each controller's figure and time
-    series as its run ends. :func:`write_benchmark` then writes the others and waits for all.
+    A benchmark's files that need only part of it, started as their data come.
+
+    They are written while the rest still runs: the weather and identification figures, and each
+    controller's figure and time series as its run ends. :func:`write_benchmark` then writes the
+    others and waits for all.
 
     Parameters
     ----------
@@ -409,9 +423,10 @@ def _save_plot(make_plot: Callable[[], Any], path: Path) -> None:
 
 def write_files(jobs: dict[Path, Callable[[Path], Any]], workers: int | None = None) -> None:
     """
-    Write files, each by its own job (``job(path)``), on all the machine's cores
-    (:func:`hvaclab.parallel.fork_map`: forked workers inherit the data; serial where ``fork``
-    is missing). The first job that fails raises its error here once every job has ended.
+    Write files, each by its own job (``job(path)``), on all the machine's cores.
+
+    They run by :func:`hvaclab.parallel.fork_map`: forked workers inherit the data; serial where
+    ``fork`` is missing. The first job that fails raises its error here once every job has ended.
 
     Parameters
     ----------

@@ -1,7 +1,8 @@
 """
-The benchmark's HTML report: one self-contained page (figures embedded as PNG data) that a
-manager can read: the recommendation first, then the table, the savings, the study's results
-beside ours, and the figures. No physics here: everything comes from the benchmark result.
+The benchmark's HTML report: one self-contained page that a manager can read.
+
+The recommendation comes first, then the table, the savings, the study's results beside ours, and
+the figures (embedded as PNG data). No physics here: everything comes from the benchmark result.
 """
 
 from __future__ import annotations
@@ -78,8 +79,10 @@ def _saving(kpi_table, cid, reference) -> float | None:
 
 
 def _compared(change_pct: float, noun: str, other: str) -> str:
-    """A relative energy change in words: ``17 % less energy than X``, ``4 % more than X``,
-    ``about as much as X``."""
+    """A relative energy change in words.
+
+    ``17 % less energy than X``, ``4 % more than X``, ``about as much as X``.
+    """
     if round(change_pct) == 0:
         return f"about as much {noun}as {other}"
     return f"{abs(change_pct):.0f} % {'less' if change_pct < 0 else 'more'} {noun}than {other}"
@@ -275,8 +278,10 @@ def render_report(
 
 
 def _limit_text(result, max_discomfort: float) -> str:
-    """The recommendation's limit in words, with how discomfort is counted when the house is
-    cold without cooling."""
+    """The recommendation's limit in words.
+
+    It says how discomfort is counted when the house is cold without cooling.
+    """
     hours = result.weather.duration / 3600.0
     limit = result.comfort_limit(max_discomfort)
     text = f"{limit:.3g} K h"
@@ -286,8 +291,10 @@ def _limit_text(result, max_discomfort: float) -> str:
 
 
 def _own_discomfort(result, row: dict) -> str:
-    """How much of a controller's discomfort is its own, when the house is cold without
-    cooling (else nothing)."""
+    """How much of a controller's discomfort is its own, when the house is cold without cooling.
+
+    Nothing when it is not.
+    """
     if not result.cold_without_cooling:
         return ""
     own = ranking_discomfort(row)
@@ -308,8 +315,10 @@ def _times(wall_time, compute_time) -> str:
 
 
 def provenance_section(record: dict) -> list[str]:
-    """What produced the page: version, command, weather, house, unit, comfort, settings,
-    models, seeds and times, as a short table and the full record."""
+    """What produced the page, as a short table and the full record.
+
+    Version, command, weather, house, unit, comfort, settings, models, seeds and times.
+    """
     import json
 
     esc = html.escape
@@ -392,8 +401,10 @@ SEASON_COLUMNS = (
 
 
 def season_section(result, figures: dict[str, bytes]) -> list[str]:
-    """A long run month by month: a table per KPI (months x controllers), the weekly savings'
-    spread and the season figures."""
+    """A long run month by month.
+
+    A table per KPI (months x controllers), the weekly savings' spread and the season figures.
+    """
     from hvaclab.bench.season import savings_spread, weekly_savings
 
     esc = html.escape

@@ -1,6 +1,4 @@
-"""
-The sweep's report: a results store's tables and figures (``hvaclab sweep --report``).
-"""
+"""The sweep's report: a results store's tables and figures (``hvaclab sweep --report``)."""
 
 from __future__ import annotations
 
@@ -16,8 +14,10 @@ from hvaclab.report.figures import plot_forecast, plot_savings, save_figure
 
 def report(out=DEFAULT_OUT, console=None) -> dict:
     """
-    Aggregate the store in ``out`` into ``report/savings.csv``, ``report/forecast.csv``,
-    ``report/savings.png`` and ``report/forecast.png``, and print the savings table.
+    Aggregate the store in ``out`` into tables and figures, and print the savings table.
+
+    The files are ``report/savings.csv``, ``report/forecast.csv``, ``report/savings.png`` and
+    ``report/forecast.png``.
 
     Returns
     -------
@@ -29,7 +29,6 @@ def report(out=DEFAULT_OUT, console=None) -> dict:
     ConfigError
         If ``out`` holds no store.
     """
-
     out = Path(out)
     with ResultStore(out, writer=False) as store:
         frame = store.frame("done")

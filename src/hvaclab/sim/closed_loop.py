@@ -1,6 +1,8 @@
 """
-The closed loop: plant at ``dt``, controller at its sampling period (zero-order hold), a
-forecast handed to the controller at each call, and a log of everything.
+The closed loop: plant, controller, forecast and a log of everything.
+
+The plant runs at ``dt``, the controller at its sampling period (zero-order hold), with a forecast
+handed to the controller at each call.
 
 Three symmetrical calls a period, as in do-mpc's loop::
 
@@ -50,8 +52,10 @@ class ClosedLoopResult:
     """Forecast kind (``perfect``, ``noisy``, ``persistence``)."""
 
     def since(self, seconds: float) -> ClosedLoopResult:
-        """The run from ``seconds`` on (the test window after a warm-up), times counted from
-        there (:meth:`PlantResult.since`)."""
+        """The run from ``seconds`` on (the test window after a warm-up).
+
+        Times are counted from there (:meth:`PlantResult.since`).
+        """
         if seconds == 0.0:
             return self
         log = self.controller_log
@@ -150,7 +154,7 @@ class ClosedLoop:
 
     @property
     def time(self) -> float:
-        """Time since the start of the period. [s]"""
+        """Time since the start of the period [s]."""
         return self.plant.time
 
     @property

@@ -1,7 +1,8 @@
 """
-Weather forecasts for controllers: perfect (the study), noisy (AR(1) errors of a given RMSE)
-and persistence; and BOPTEST's forecast error emulator (AR(1) errors of its uncertainty
-scenarios), which the BOPTEST-compatible service serves.
+Weather forecasts for controllers: perfect, noisy and persistence; and BOPTEST's emulator.
+
+Perfect is the study's; noisy has AR(1) errors of a given RMSE. BOPTEST's forecast error emulator
+(AR(1) errors of its uncertainty scenarios) is what the BOPTEST-compatible service serves.
 
 A forecast issued at time ``t`` gives the outdoor temperature and global irradiance at
 ``t + k * step`` for ``k = 0 .. horizon`` (``k = 0`` is now). Providers see the true weather;
@@ -85,6 +86,7 @@ class PersistenceForecast(ForecastProvider):
     kind = "persistence"
 
     def __call__(self, time, step, horizon):
+        """The current weather held over the horizon: ``horizon + 1`` points."""
         temp, ghi = self._truth(time, step, 0)
         return Forecast(
             time=time,
@@ -99,7 +101,7 @@ NOISY_RMSE_MAX = 10.0
 
 
 class NoisyForecast(ForecastProvider):
-    """
+    r"""
     The truth plus an AR(1) error along the lead time, zero now and of RMSE ``rmse`` far ahead.
 
     Parameters
@@ -113,9 +115,9 @@ class NoisyForecast(ForecastProvider):
 
     Notes
     -----
-    :math:`e_0 = 0`, :math:`e_k = \\phi e_{k-1} + \\sigma\\sqrt{1 - \\phi^2}\\, w_k`,
-    :math:`\\phi = e^{-\\Delta t / \\tau}` with :math:`\\tau` = 3 h, so the error's RMSE at
-    lead :math:`k` is :math:`\\sigma \\sqrt{1 - \\phi^{2k}}`: small at short leads, ``rmse``
+    :math:`e_0 = 0`, :math:`e_k = \phi e_{k-1} + \sigma\sqrt{1 - \phi^2}\, w_k`,
+    :math:`\phi = e^{-\Delta t / \tau}` with :math:`\tau` = 3 h, so the error's RMSE at
+    lead :math:`k` is :math:`\sigma \sqrt{1 - \phi^{2k}}`: small at short leads, ``rmse``
     beyond a few hours (the study's future work: 1-6 h forecasts with 0.5-1.0 °C RMSE).
     """
 
@@ -130,9 +132,11 @@ class NoisyForecast(ForecastProvider):
         self.reset(seed=seed)
 
     def reset(self, *, seed=None):
+        """Restart the error generator from ``seed`` (default: the provider's own)."""
         self._rng = np.random.default_rng(self.seed if seed is None else seed)
 
     def __call__(self, time, step, horizon):
+        """The truth plus a new AR(1) error path, zero at lead 0."""
         temp, ghi = self._truth(time, step, horizon)
         phi = math.exp(-step / ERROR_CORRELATION_TIME)
         shocks = self._rng.standard_normal(horizon) * self.rmse * math.sqrt(1.0 - phi * phi)

@@ -93,7 +93,7 @@ class Scenario:
 
     @property
     def warmup_seconds(self) -> float:
-        """The warm-up. [s]"""
+        """The warm-up [s]."""
         return self.warmup_hours * SECONDS_PER_HOUR
 
     @cached_property
@@ -107,8 +107,10 @@ class Scenario:
 
     @property
     def warmup_weather(self) -> str:
-        """Where the warm-up's weather comes from: ``"preceding data"``, ``"first day
-        repeated"`` or ``"none"``."""
+        """Where the warm-up's weather comes from.
+
+        One of ``"preceding data"``, ``"first day repeated"`` or ``"none"``.
+        """
         return self._extended[1]
 
     def plant(self) -> Plant:
@@ -120,14 +122,17 @@ class Scenario:
         return self.forecast.provider(self.plant_weather, seed=self.seed)
 
     def plant_fingerprint(self) -> dict[str, Any]:
-        """The fingerprint of :meth:`plant` (:func:`hvaclab.plant.fingerprint.fingerprint`),
-        without building it."""
+        """The fingerprint of :meth:`plant`, without building it.
+
+        As :func:`hvaclab.plant.fingerprint.fingerprint` computes it.
+        """
         return fingerprint(self.house, self.heat_pump, self.plant_weather, self.dt)
 
     def fingerprint(self) -> dict[str, Any]:
         """
-        What identifies the scenario: its plant's fingerprint, the band, the forecast, the
-        warm-up and the seed.
+        What identifies the scenario.
+
+        Its plant's fingerprint, the band, the forecast, the warm-up and the seed.
 
         Returns
         -------

@@ -1,6 +1,7 @@
 """
-Steady-state sizing (ASHPC): the balance of powers on a manufacturer compressor map, and the
-validation of the dynamic plant against it.
+Steady-state sizing (ASHPC) and the validation of the dynamic plant against it.
+
+The sizing is the balance of powers on a manufacturer compressor map.
 """
 
 from hvaclab.sizing.ashpc import ashpc_point, map_compressor

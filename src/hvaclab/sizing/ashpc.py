@@ -108,7 +108,6 @@ def ashpc_point(
     SolverError
         When no balance exists.
     """
-
     hp = heat_pump or HeatPumpParams()
     cmap = compressor_map or default_compressor_map()
     rps = command_to_speed(check_command(speed), hp)

@@ -197,7 +197,7 @@ class VariableSpeedCoil:
 
     @property
     def capacity_fractions(self) -> np.ndarray:
-        """Each speed's rated capacity over the nominal (top) speed's. [-]"""
+        """Each speed's rated capacity over the nominal (top) speed's [-]."""
         caps = np.asarray(self.capacities, dtype=float)
         return caps / caps[-1]
 

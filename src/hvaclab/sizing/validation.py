@@ -147,9 +147,10 @@ def sweep_outdoor(
 
 def flat_rows(rows, keys, models, compared) -> list[dict]:
     """
-    Comparison rows as flat records for a CSV: the condition ``keys``, each model's values
-    as ``<model>_<quantity>``, the errors as ``error_pct_<quantity>``, and ``warning`` where a
-    row has one.
+    Comparison rows as flat records for a CSV.
+
+    The condition ``keys``, each model's values as ``<model>_<quantity>``, the errors as
+    ``error_pct_<quantity>``, and ``warning`` where a row has one.
 
     Parameters
     ----------

@@ -98,12 +98,12 @@ class Weather:
 
     @property
     def duration(self) -> float:
-        """Time from the first to the last stamp. [s]"""
+        """Time from the first to the last stamp [s]."""
         return float(self._stamp_seconds[-1])
 
     @property
     def spacing(self) -> float:
-        """Median time between stamps. [s]"""
+        """Median time between stamps [s]."""
         return float(np.median(np.diff(self._stamp_seconds)))
 
     @property
@@ -113,7 +113,7 @@ class Weather:
 
     @cached_property
     def _stamp_seconds(self) -> np.ndarray:
-        """Stamps in seconds from :attr:`start`. [s]"""
+        """Stamps in seconds from :attr:`start` [s]."""
         return _seconds_since(self.data.index, self.data.index[0])
 
     @cached_property
@@ -281,7 +281,7 @@ def _periodic_frame(data: pd.DataFrame, spacing: float) -> pd.DataFrame:
 
 
 def _seconds_since(index: pd.DatetimeIndex, origin: pd.Timestamp) -> np.ndarray:
-    """Seconds from `origin` to each stamp of `index`. [s]"""
+    """Seconds from `origin` to each stamp of `index` [s]."""
     return np.asarray((index - origin).total_seconds(), dtype=float)
 
 

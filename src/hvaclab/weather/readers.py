@@ -139,8 +139,9 @@ def read_epw(path: str | os.PathLike) -> Weather:
 
 def _scan_epw(text: str, where: str) -> int:
     """
-    Check an EPW's shape (LOCATION line, data rows with the fields we use) before pvlib parses
-    it, and return the year to stamp its rows with (see :func:`read_epw`).
+    Check an EPW's shape before pvlib parses it, and return the year to stamp its rows with.
+
+    The shape is a LOCATION line and data rows with the fields we use (see :func:`read_epw`).
     """
     lines = text.splitlines()
     if not lines or not lines[0].upper().startswith("LOCATION,"):
@@ -350,7 +351,7 @@ def _csv_frame(
 def _csv_hum_ratio(
     table: pd.DataFrame, temp: np.ndarray, pressure: np.ndarray, where: str
 ) -> np.ndarray:
-    """Humidity ratio from whichever humidity column the CSV has. [kg/kg]"""
+    """Humidity ratio from whichever humidity column the CSV has [kg/kg]."""
     if "hum_ratio_out" in table.columns:
         return _csv_numbers(table["hum_ratio_out"], where)
     if "rel_hum_out" in table.columns:

@@ -1,6 +1,8 @@
 """
-Synthetic design-day profiles for climates other than the study's, built like the bundled
-``tirana-2023-07`` so a sweep can compare controllers across climates without data files.
+Synthetic design-day profiles for climates other than the study's.
+
+They are built like the bundled ``tirana-2023-07``, so a sweep can compare controllers across
+climates without data files.
 
 Each profile is two consecutive ASHRAE-shaped design days (15-16 July 2023, local time,
 15-minute stamps, 48 h) at a real site: the temperature from

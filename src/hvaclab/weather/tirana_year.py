@@ -1,6 +1,8 @@
 """
-A synthetic year of Tirana weather (2023, 15-minute stamps), the default boundary of the
-BOPTEST-compatible service's year-long test case ``residential_cooling``.
+A synthetic year of Tirana weather (2023, 15-minute stamps).
+
+The default boundary of the BOPTEST-compatible service's year-long test case
+``residential_cooling``.
 
 It is a RECONSTRUCTION, not observed data: monthly climate normals joined with ASHRAE
 design-day shapes, a clear sky thinned by a seeded daily cloudiness, and, on 15-16 July, the

@@ -1,6 +1,8 @@
 """
-BOPTEST: the plant as a BOPTEST-compatible HTTP service (test case ``residential_cooling``,
-``hvaclab serve``), and a client that drives any hvaclab controller against a BOPTEST server.
+BOPTEST: the plant as a BOPTEST-compatible HTTP service, and a client for BOPTEST servers.
+
+The service serves the test case ``residential_cooling`` (``hvaclab serve``); the client drives any
+hvaclab controller against a BOPTEST server.
 
 The service, bottom to top:
 

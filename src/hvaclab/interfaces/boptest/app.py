@@ -1,6 +1,7 @@
 """
-The FastAPI application of the ``residential_cooling`` service: a thin layer over
-:class:`~.case.ResidentialCoolingCase` and :class:`~.registry.TestRegistry`.
+The FastAPI application of the ``residential_cooling`` service.
+
+A thin layer over :class:`~.case.ResidentialCoolingCase` and :class:`~.registry.TestRegistry`.
 
 It serves BOPTEST's v0.x single-test paths (``/advance``, ...), its service paths
 (``POST /testcases/residential_cooling/select`` then ``/advance/{testid}``, ...), and BOPTEST's
@@ -39,8 +40,10 @@ API_VERSION = "0.8.0"
 
 
 def require_extra(module: str):
-    """The optional module ``module`` of the ``[serve]`` extra, imported (ConfigError if not
-    installed)."""
+    """The optional module ``module`` of the ``[serve]`` extra, imported.
+
+    A ConfigError if it is not installed.
+    """
     import importlib
 
     try:

@@ -1,6 +1,7 @@
 """
-Request bodies of the BOPTEST service: parsing (JSON or form-encoded) and the validation of
-their values, with BOPTEST's message wording. Every refusal is a
+Request bodies of the BOPTEST service: parsing (JSON or form-encoded) and validation.
+
+The validation of their values uses BOPTEST's message wording. Every refusal is a
 :class:`~hvaclab.errors.ConfigError` (HTTP 400).
 """
 

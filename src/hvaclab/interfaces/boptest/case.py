@@ -1,7 +1,8 @@
 """
-One test of ``residential_cooling`` in pure Python (no web framework): independent
-:class:`~hvaclab.plant.plant.Plant` windows chained over the test's part of the year, the
-baseline controller, the control step and the scenario. Each method validates its input
+One test of ``residential_cooling`` in pure Python (no web framework).
+
+Independent :class:`~hvaclab.plant.plant.Plant` windows chained over the test's part of the year,
+the baseline controller, the control step and the scenario. Each method validates its input
 (:class:`~hvaclab.errors.ConfigError`, with BOPTEST's message wording) and returns
 ``(message, payload)``, as BOPTEST's ``testcase.py`` does.
 
@@ -139,9 +140,11 @@ class ResidentialCoolingCase:
         self.initialize(0.0, 0.0)
 
     def _chain_steps(self, period: int) -> int | None:
-        """Plant steps of a window: a whole number of weather stamps, of baseline periods and
-        of the solar-gain grid, at least ``data.window``; None if the steps do not divide them
-        (then one plant serves the whole test)."""
+        """Plant steps of a window, or None if the steps do not divide the window's parts.
+
+        A window is a whole number of weather stamps, of baseline periods and of the solar-gain
+        grid, at least ``data.window``; with None, one plant serves the whole test.
+        """
         data = self.data
         units = [period]
         for seconds in (data.spacing, SOLAR_GRID):
@@ -156,7 +159,7 @@ class ResidentialCoolingCase:
 
     @property
     def time(self) -> float:
-        """The test's clock, seconds since the start of the weather's year. [s]"""
+        """The test's clock, seconds since the start of the weather's year [s]."""
         return self._clock
 
     @property
@@ -214,8 +217,7 @@ class ResidentialCoolingCase:
         self._window = self._open_window(w.index + 1, w.plant.state(), before)
 
     def _advance_plant_to(self, clock: float, override: float | None, active=False) -> None:
-        """Simulate to the plant step nearest ``clock``, the baseline on its clock, across
-        windows."""
+        """Simulate to the step nearest ``clock`` across windows, the baseline on its clock."""
         dt = self.data.dt
         target = min(round((clock - self._t0) / dt), self._n_steps)
         while True:
@@ -234,8 +236,9 @@ class ResidentialCoolingCase:
 
     def initialize(self, start_time=0.0, warmup_period=0.0, final_time=None, *, end=None):
         """
-        Restart the test at ``start_time`` after a warm-up: KPIs and ``time_rat`` count from
-        ``start_time``.
+        Restart the test at ``start_time`` after a warm-up.
+
+        KPIs and ``time_rat`` count from ``start_time``.
 
         Parameters
         ----------
@@ -364,15 +367,16 @@ class ResidentialCoolingCase:
         return "Control step set successfully.", {"step": self.step}
 
     def get_step(self) -> tuple[str, float]:
-        """The control step. [s]"""
+        """The control step [s]."""
         return "Queried the control step successfully.", self.step
 
     def set_scenario(self, body: dict) -> tuple[str, dict]:
         """
-        Set the scenario, as BOPTEST's ``set_scenario``: every key optional; the payload
-        holds all five keys, each the value set by this call or null; a ``time_period``
-        initialises the test (its payload is the initial state); an uncertainty or seed
-        left out (or null) is reset to none, as BOPTEST does.
+        Set the scenario, as BOPTEST's ``set_scenario``.
+
+        Every key is optional; the payload holds all five keys, each the value set by this call or
+        null; a ``time_period`` initialises the test (its payload is the initial state); an
+        uncertainty or seed left out (or null) is reset to none, as BOPTEST does.
         """
         change = read_scenario(body, self.data.periods)
         payload = change.apply(self.scenario)
@@ -490,8 +494,9 @@ class ResidentialCoolingCase:
 
     def get_results(self, body: dict) -> tuple[str, dict]:
         """
-        Results ``{"point_names": [...], "start_time": s, "final_time": s}``: every 30 s of
-        the year from the warm-up's start, and the current time, within the bounds.
+        Results ``{"point_names": [...], "start_time": s, "final_time": s}``.
+
+        Every 30 s of the year from the warm-up's start, and the current time, within the bounds.
 
         Each value is what a measurement at that time reads (:meth:`advance`'s payload):
         states at the time, powers averaged over the plant step that ends there; ``oveSpeed_u``
@@ -503,8 +508,10 @@ class ResidentialCoolingCase:
 
     def get_kpis(self) -> tuple[str, dict]:
         """
-        BOPTEST's core KPIs from ``start_time`` (:data:`~hvaclab.interfaces.boptest.kpis.KPI_UNITS`), over the whole
-        test (:meth:`~.kpis.KpiAccumulator.totals`).
+        BOPTEST's core KPIs from ``start_time``, over the whole test.
+
+        The KPIs of :data:`~hvaclab.interfaces.boptest.kpis.KPI_UNITS`, by
+        :meth:`~.kpis.KpiAccumulator.totals`.
         """
         price = self.scenario["electricity_price"]
         return "Queried KPIs successfully.", self._kpis.totals(self._window, price)

@@ -1,6 +1,7 @@
 """
-A client adapter: any hvaclab controller drives a BOPTEST server, hvaclab's own
-(``hvaclab serve``) or BOPTEST itself.
+A client adapter: any hvaclab controller drives a BOPTEST server.
+
+The server is hvaclab's own (``hvaclab serve``) or BOPTEST itself.
 
 :func:`run` selects a test (BOPTEST v0.7+ service paths, ``POST /testcases/{name}/select``),
 or falls back to the single-test paths of a v0.4-v0.6 server (port 5000, no testid) when the
@@ -177,7 +178,7 @@ def _value(y: dict, name: str | None, default: float) -> float:
 
 
 def _observation(y: dict, points: PointMap, last_command: float) -> Observation:
-    """hvaclab's observation from BOPTEST measurements (K -> °C)."""
+    """The hvaclab observation from BOPTEST measurements (K -> °C)."""
     for name in (points.temp_in, points.temp_out):
         if name not in y:
             raise BoptestError(
@@ -198,8 +199,7 @@ def _observation(y: dict, points: PointMap, last_command: float) -> Observation:
 
 
 def _forecast(payload, points: PointMap, time_now: float, step: float, horizon: int):
-    """hvaclab's Forecast from a ``PUT /forecast`` payload (K -> °C), ``horizon + 1`` points."""
-
+    """The hvaclab Forecast from a ``PUT /forecast`` payload (K -> °C), ``horizon + 1`` points."""
     if not isinstance(payload, dict) or points.forecast_temp_out not in payload:
         raise BoptestError(f"the forecast has no {points.forecast_temp_out!r} series")
 

@@ -1,7 +1,8 @@
 """
-The read-only part of the ``residential_cooling`` test case, shared by all its tests: a year
-of weather, its scenario periods and price series, the comfort band, and the plants built for
-the windows a test is chained from.
+The read-only part of the ``residential_cooling`` test case, shared by all its tests.
+
+A year of weather, its scenario periods and price series, the comfort band, and the plants built
+for the windows a test is chained from.
 """
 
 from __future__ import annotations
@@ -134,11 +135,11 @@ class TestCaseData:
     # -- boundary series ------------------------------------------------------------------
 
     def price(self, scenario: str, seconds) -> np.ndarray:
-        """Electricity price of a scenario at times of the year, hourly rates. [EUR/kWh]"""
+        """Electricity price of a scenario at times of the year, hourly rates [EUR/kWh]."""
         return self._prices[scenario][self.price_hours(seconds)]
 
     def price_table(self, scenario: str) -> np.ndarray:
-        """Hourly rates of a price scenario from time 0 (:meth:`price`). [EUR/kWh]"""
+        """Hourly rates of a price scenario from time 0 (:meth:`price`) [EUR/kWh]."""
         return self._prices[scenario]
 
     def price_hours(self, seconds) -> np.ndarray:
@@ -152,13 +153,15 @@ class TestCaseData:
         return self.weather.sample(np.clip(np.asarray(seconds, dtype=float), 0.0, self.duration))
 
     def cooling_load(self) -> np.ndarray:
-        """The quasi-steady sensible cooling load at each stamp (see Notes of the class). [W]"""
+        """The quasi-steady sensible cooling load at each stamp (see Notes of the class) [W]."""
         return cooling_load(self.house, self.weather, self.stamps)
 
     @classmethod
     def from_plant(cls, plant: Plant) -> TestCaseData:
-        """The test case of one plant: its weather, house and unit; the plant itself (copied)
-        serves the window of its whole weather."""
+        """The test case of one plant: its weather, house and unit.
+
+        The plant itself (copied) serves the window of its whole weather.
+        """
         data = cls(plant.weather, plant.house, plant.heat_pump)
         data.dt = plant.dt
         data.window = max(data.window, data.duration)  # that plant serves a whole test
@@ -168,7 +171,7 @@ class TestCaseData:
     # -- plants ---------------------------------------------------------------------------
 
     def first_stamp(self, seconds: float) -> float:
-        """The last stamp at or before ``seconds`` (a plant starts on a stamp). [s]"""
+        """The last stamp at or before ``seconds`` (a plant starts on a stamp) [s]."""
         return float(math.floor(seconds / self.spacing + 1e-9) * self.spacing)
 
     def stamp_after(self, seconds: float) -> int:
@@ -181,10 +184,12 @@ class TestCaseData:
 
     def plant(self, t0: float, t1: float, *, cache: bool = True) -> Plant:
         """
-        A plant over ``[t0, t1]`` of the year (``t0`` on a stamp; its weather to the stamp at
-        or after ``t1``). With ``cache``, a shallow copy of a cached template: it shares only
-        read-only boundary arrays and the stateless performance-map interpolator, and its reset
-        (by the loop) rebinds every piece of mutable state.
+        A plant over ``[t0, t1]`` of the year.
+
+        ``t0`` is on a stamp; its weather runs to the stamp at or after ``t1``. With ``cache``, a
+        shallow copy of a cached template: it shares only read-only boundary arrays and the
+        stateless performance-map interpolator, and its reset (by the loop) rebinds every piece of
+        mutable state.
         """
         i0 = round(t0 / self.spacing)
         i1 = max(self.stamp_after(t1), i0 + 1)

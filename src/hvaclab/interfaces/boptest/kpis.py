@@ -1,6 +1,7 @@
 """
-``GET /kpi`` of one ``residential_cooling`` test: BOPTEST's core KPIs from ``start_time``,
-accumulated over the test's plant windows.
+``GET /kpi`` of one ``residential_cooling`` test: BOPTEST's core KPIs from ``start_time``.
+
+They are accumulated over the test's plant windows.
 
 The indicators are :mod:`hvaclab.bench.kpis`' definitions: each window's degree-hours are
 :func:`~hvaclab.bench.kpis.discomfort` (the trapezoid continued from the step before the
@@ -138,8 +139,9 @@ class KpiAccumulator:
 
     def totals(self, w: Window, price: str) -> dict[str, float | None]:
         """
-        BOPTEST's core KPIs (:data:`KPI_UNITS`) over the passed windows and ``w``, the
-        current one.
+        BOPTEST's core KPIs (:data:`KPI_UNITS`) over the passed windows and the current one.
+
+        The current window is ``w``.
 
         Parameters
         ----------

@@ -1,6 +1,8 @@
 """
-The point vocabulary of ``residential_cooling``: its name, inputs, measurements and forecast
-points (BOPTEST's names and metadata keys), and hvaclab's quantities as those points.
+The point vocabulary of ``residential_cooling``: its name, inputs, measurements and forecasts.
+
+BOPTEST's names and metadata keys for the test case's points, and hvaclab's quantities as those
+points.
 
 BOPTEST's units on the wire: temperatures in K, powers in W; hvaclab's inside: °C.
 """

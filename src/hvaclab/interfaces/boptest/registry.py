@@ -1,7 +1,9 @@
 """
-The tests of one BOPTEST service: select, look up, stop; idle tests expire and their number is
-capped (BOPTEST's service paths, ``POST /testcases/residential_cooling/select`` then
-``/<op>/{testid}``), plus the one implicit test of the v0.x single-test paths.
+The tests of one BOPTEST service: select, look up, stop; idle tests expire.
+
+Their number is capped. The paths are BOPTEST's service paths
+(``POST /testcases/residential_cooling/select`` then ``/<op>/{testid}``), plus the one implicit
+test of the v0.x single-test paths.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """
-``PUT /results`` of one ``residential_cooling`` test: its 30 s grid from the warm-up's start,
-the samples kept of passed plant windows, and the query.
+``PUT /results`` of one ``residential_cooling`` test.
+
+Its 30 s grid from the warm-up's start, the samples kept of passed plant windows, and the query.
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ RESULTS_INTERVAL = 30.0
 
 class Results:
     """
-    The results of one test: every :data:`RESULTS_INTERVAL` of the year from the warm-up's
-    start, and the current time.
+    The results of one test: every :data:`RESULTS_INTERVAL` of the year, and the current time.
+
+    The grid starts at the warm-up's start.
 
     Parameters
     ----------
@@ -44,8 +46,10 @@ class Results:
         """Grid samples kept from passed windows."""
 
     def span(self, w: Window) -> tuple[int, int]:
-        """The grid's samples that fall on window ``w``'s steps before its end: the first's
-        index on the grid and their number."""
+        """The grid's samples that fall on window ``w``'s steps before its end.
+
+        The first's index on the grid and their number.
+        """
         dt, first = self.dt, self.archived
         # Samples map to the nearest plant step; those before the window's end are its own.
         limit = w.base + w.steps
@@ -68,8 +72,9 @@ class Results:
 
     def query(self, body: dict, clock: float, window: Window) -> tuple[str, dict]:
         """
-        Results ``{"point_names": [...], "start_time": s, "final_time": s}`` within the
-        bounds (default: from the grid's start to now).
+        Results ``{"point_names": [...], "start_time": s, "final_time": s}`` within the bounds.
+
+        The default bounds are from the grid's start to now.
 
         Parameters
         ----------

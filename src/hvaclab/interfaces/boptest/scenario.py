@@ -1,6 +1,8 @@
 """
-The scenarios of ``residential_cooling`` (``PUT /scenario``): its one tariff and emission
-table, the time periods found on the year's cooling load, and the validation of a scenario.
+The scenarios of ``residential_cooling`` (``PUT /scenario``).
+
+Its one tariff and emission table, the time periods found on the year's cooling load, and the
+validation of a scenario.
 
 Tariffs and emission factor: BOPTEST's documented residential data set of its
 ``bestest_hydronic_heat_pump`` case (testcases/bestest_hydronic_heat_pump/doc/index.html):
@@ -116,8 +118,9 @@ def hourly_prices(weather: Weather, duration: float) -> dict[str, np.ndarray]:
 
 def cooling_load(house: HouseParams, weather: Weather, stamps: np.ndarray) -> np.ndarray:
     """
-    The quasi-steady sensible cooling load at :data:`LOAD_TEMP_IN` at each stamp: envelope
-    conductance times the outdoor-indoor difference, plus solar and internal gains. [W]
+    The quasi-steady sensible cooling load at :data:`LOAD_TEMP_IN` at each stamp [W].
+
+    Envelope conductance times the outdoor-indoor difference, plus solar and internal gains.
 
     Parameters
     ----------
@@ -220,9 +223,11 @@ class ScenarioChange:
 
     def apply(self, scenario: dict) -> dict:
         """
-        Set the change into ``scenario`` (as BOPTEST: an uncertainty or seed left out is
-        reset to none) and return the payload: every key, the value set by this change or
-        null (the caller sets ``time_period`` to the period's initial state).
+        Set the change into ``scenario`` and return the payload.
+
+        As in BOPTEST, an uncertainty or seed left out is reset to none. The payload holds every
+        key, the value set by this change or null (the caller sets ``time_period`` to the period's
+        initial state).
         """
         payload: dict = dict.fromkeys(SCENARIO_KEYS)
         if self.price:

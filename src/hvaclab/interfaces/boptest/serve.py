@@ -1,8 +1,9 @@
 """
-Running the BOPTEST service: the listening socket and uvicorn, in the foreground
-(:func:`serve`, ``hvaclab serve``) or in a background thread (:func:`serve_in_thread`, the
-tests'). uvicorn is optional (``pip install hvaclab[serve]``) and imported when a server is
-started.
+Running the BOPTEST service: the listening socket and uvicorn.
+
+In the foreground (:func:`serve`, ``hvaclab serve``) or in a background thread
+(:func:`serve_in_thread`, the tests'). uvicorn is optional (``pip install hvaclab[serve]``) and
+imported when a server is started.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """
-One plant window of a ``residential_cooling`` test: a test is chained from consecutive plants
-(:data:`~.data.WINDOW`, 14 days), and what a measurement reads on one of them.
+One plant window of a ``residential_cooling`` test, and what a measurement reads on it.
+
+A test is chained from consecutive plants (:data:`~.data.WINDOW`, 14 days).
 """
 
 from __future__ import annotations
@@ -44,9 +45,10 @@ class Window:
 
     def samples(self, times: np.ndarray, t0: float, dt: float) -> dict[str, np.ndarray]:
         """
-        What a measurement reads at ``times`` on this window (its steps, or now): states at
-        the time, powers, speed, command and running over the plant step that ends there, the
-        activation flag of that step.
+        What a measurement reads at ``times`` on this window (its steps, or now).
+
+        States at the time, powers, speed, command and running over the plant step that ends there,
+        the activation flag of that step.
 
         Parameters
         ----------
