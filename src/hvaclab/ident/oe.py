@@ -177,7 +177,7 @@ class OutputErrorModel(ArxModel):
             return np.concatenate(last["resid"])
 
         def jacobian(theta):
-            if not np.array_equal(last.get("theta"), theta):
+            if "theta" not in last or not np.array_equal(last["theta"], theta):
                 residuals(theta)
             self._set_theta(theta)
             pairs = zip(data, last["resid"], strict=True)
