@@ -1,4 +1,4 @@
-"""Static checks that CI enforces: lint, format, types and the import layers (pyproject.toml)."""
+"""Static checks that CI enforces: lint, format, types, layers and spelling (pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # What ruff checks: the package, its tests and benchmarks, the guides' example code, and the
 # documentation site's configuration and gallery scripts (which run when the site builds).
 RUFF_PATHS = ("src", "tests", "benchmarks", "docs/examples", "docs/conf.py", "docs/gallery")
+# What codespell reads: the code and the prose (its skips and the words of this field it would
+# take for typos are in pyproject.toml's [tool.codespell]).
+CODESPELL_PATHS = ("src", "tests", "benchmarks", "docs", "README.md", "CHANGELOG.md")
 
 
 def _run(*command: str) -> subprocess.CompletedProcess:
@@ -46,3 +49,7 @@ def test_the_import_layers_hold():
     # The contract in pyproject.toml: cli > interfaces > report > bench > sim | design >
     # control | ident | sizing > plant > model | weather > core.
     _check(_run("lint-imports"))
+
+
+def test_codespell_finds_no_typo():
+    _check(_run("codespell", *CODESPELL_PATHS))
