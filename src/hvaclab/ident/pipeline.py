@@ -1,6 +1,7 @@
 """
-The identification study on data: order search, chosen model, state space (arrays in, models
-out). :func:`hvaclab.design.identification` runs the excitation on a plant first.
+The identification study on data: order search, chosen model, state space.
+
+Arrays in, models out. :func:`hvaclab.design.identification` runs the excitation on a plant first.
 """
 
 from __future__ import annotations
@@ -47,17 +48,19 @@ class IdentificationResult:
 
     @property
     def sample_time(self) -> float:
-        """[s]"""
+        """The sample time of the identified models [s]."""
         return self.system.sample_time
 
     def to_pandas(self) -> pd.DataFrame:
-        """The study's Table 2: every structure and output with its criteria and FITs
-        (:attr:`table`, a copy)."""
+        """The study's Table 2, a copy of :attr:`table`: criteria and FITs of each structure."""
         return self.table.copy()
 
     def plot(self, ax=None):
-        """The order-search criteria of every structure (the study's Figs. 5-6); returns the
-        Axes (:func:`hvaclab.report.figures.plot_order_criteria`)."""
+        """
+        Plot the order-search criteria of every structure (the study's Figs. 5-6).
+
+        Returns the Axes (:func:`hvaclab.report.figures.plot_order_criteria`).
+        """
         from hvaclab.report.figures import plot_order_criteria
 
         return plot_order_criteria(self.table, ax=ax)
@@ -67,7 +70,7 @@ class IdentificationResult:
         return {name: model.poles_ for name, model in self.models.items()}
 
     def pole_max(self) -> dict[str, float]:
-        """The largest pole modulus of each output's model (below 1: stable). [-]"""
+        """The largest pole modulus of each output's model (below 1: stable) [-]."""
         return {name: model.pole_max_ for name, model in self.models.items()}
 
     def predictions(self) -> pd.DataFrame:
