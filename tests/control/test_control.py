@@ -20,7 +20,6 @@ from hvaclab.control.base import command_min_of, is_feasible_command
 from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI
 from hvaclab.design import build, fit_fopdt, simc_pi, tune_pi
 from hvaclab.errors import ConfigError
-from hvaclab.plant.plant import Plant
 from hvaclab.sim import (
     Forecast,
     ForecastSpec,
@@ -56,9 +55,9 @@ def test_study_controllers_are_registered():
 
 
 @pytest.fixture(scope="module")
-def plant():
+def plant(default_plant):
     """The default plant (its designs are cached once per process by design.build)."""
-    return Plant()
+    return default_plant
 
 
 @pytest.mark.parametrize("controller_id", registered())

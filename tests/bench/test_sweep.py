@@ -424,6 +424,7 @@ def _count_done(out) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_kpis_identical_serially_and_on_one_or_two_dask_workers(tmp_path):
     pytest.importorskip("distributed")
     camp = _campaign(
@@ -509,10 +510,9 @@ def _quiet_console():
     return Console(file=io.StringIO(), width=120)
 
 
-def test_a_case_runs_the_benchmarks_warmup_and_gives_its_kpis():
+def test_a_case_runs_the_benchmarks_warmup_and_gives_its_kpis(default_benchmark):
     # The same controller on the same plant: a sweep case and the benchmark agree to 1e-9,
     # both after the default 24 h warm-up (left out of the KPIs).
-    from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.bench.sweep import clear_plant_cache, run_sweep_case
     from hvaclab.control import reference_id
 
@@ -520,7 +520,7 @@ def test_a_case_runs_the_benchmarks_warmup_and_gives_its_kpis():
     case = _campaign(f'[[cases]]\ncontroller = "{reference_id()}"\n').cases[0]
     assert case.warmup_hours == 24.0
     outcome = run_sweep_case(case, None)
-    bench = run_benchmark(controllers=(reference_id(),)).kpis[reference_id()]
+    bench = default_benchmark.kpis[reference_id()]  # the default scenario
     for key in ("energy_elec", "discomfort", "temp_in_mean", "compressor_starts"):
         assert outcome["kpis"][key] == pytest.approx(getattr(bench, key), rel=1e-9, abs=1e-12)
     no_warmup = _campaign(

@@ -11,7 +11,7 @@ import pytest
 
 from hvaclab import psychro
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def _iapws_sublimation_pressure(temp):

@@ -28,8 +28,8 @@ cp = pytest.importorskip("cvxpy")
 
 
 @pytest.fixture(scope="module")
-def models():
-    return design.economic_models(Plant())
+def models(default_economic_models):
+    return default_economic_models
 
 
 def test_power_model_fit_recovers_a_convex_law_and_never_goes_concave():
@@ -76,6 +76,7 @@ def _brute_force(mpc, xa, d, u_prev):
     return best
 
 
+@pytest.mark.slow
 def test_branch_and_bound_finds_the_brute_force_optimum(models):
     # 40 random states and forecasts: the MIQP optimum (cost) from DAQP's branch and bound
     # equals the best of the 2^4 enumerated QPs (1e-6 relative on the cost: both exact up to

@@ -91,22 +91,22 @@ def test_the_benchmarks_table_applies_the_correction_to_its_own_runs(tmp_path):
     assert payload["end_state"]["reference"] == reference_id()
 
 
-def test_energies_converge_with_the_warmup():
+@pytest.mark.slow
+def test_energies_converge_with_the_warmup(default_benchmark):
     # 24 h against 72 h of warm-up (the bundled profile's first day repeated): energies within
-    # 0.5 % (measured: 0.01-0.10 % for the classical controllers).
+    # 0.5 % (measured: 0.01-0.10 % for the classical controllers). An MPC too (its model is
+    # identified over warm-up and period, so the warm-up changes it). Each controller's run
+    # is its own in a benchmark of several (tests/bench/test_case_runner.py).
     from hvaclab import Scenario
     from hvaclab.bench.benchmark import run_benchmark
 
     ids = (role_id("thermostat"), reference_id())
-    short = run_benchmark(Scenario(warmup_hours=24.0), ids)
-    long = run_benchmark(Scenario(warmup_hours=72.0), ids)
-    for cid in ids:
+    short = default_benchmark  # the default 24 h warm-up
+    assert short.scenario.warmup_hours == 24.0
+    long = run_benchmark(Scenario(warmup_hours=72.0), (*ids, "mpc"))
+    for cid in (*ids, "mpc"):
         a, b = short.kpis[cid].energy_elec, long.kpis[cid].energy_elec
         assert abs(b - a) / a < 0.005, cid
-    # An MPC too (its model is identified over warm-up and period, so the warm-up changes it).
-    mpc_short = run_benchmark(Scenario(warmup_hours=24.0), ("mpc",)).kpis["mpc"].energy_elec
-    mpc_long = run_benchmark(Scenario(warmup_hours=72.0), ("mpc",)).kpis["mpc"].energy_elec
-    assert abs(mpc_long - mpc_short) / mpc_short < 0.005
     # Without a warm-up the run starts from the initial 26 °C with the unit off.
     none = run_benchmark(Scenario(warmup_hours=0.0), ids)
     assert none.warmup_weather == "none"

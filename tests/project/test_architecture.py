@@ -19,8 +19,8 @@ from hvaclab.plant.plant import Plant
 from hvaclab.sim import ClosedLoop, PerfectForecast, run_closed_loop
 from hvaclab.units import COLUMN_UNITS
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "hvaclab"
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+SRC = Path(__file__).resolve().parents[2] / "src" / "hvaclab"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 # --- no controller picked out by its id outside the registry ---------------------------------
@@ -196,13 +196,6 @@ def test_the_context_reaches_only_the_controllers_that_take_it():
 # --- one closed loop: the service, the Gym env and run_closed_loop agree ----------------------
 
 
-@pytest.fixture(scope="module")
-def short_plant():
-    from hvaclab.weather import tirana_2023_07
-
-    return Plant(weather=tirana_2023_07().select(hours=12.0))
-
-
 def _overrides(n_steps: int):
     """Every fourth 600 s step overridden: off, minimum, full, a middle value in turn."""
     values = (0.0, 0.23, 1.0, 0.6)
@@ -314,6 +307,7 @@ def test_a_loop_without_controller_needs_an_override(short_plant):
 # --- model-based controllers are designed on the plant they run on ----------------------------
 
 
+@pytest.mark.slow
 def test_simulate_designs_the_mpc_on_the_simulated_plant(shared_weather_dir, tmp_path, capsys):
     epw = shared_weather_dir / "chicago.epw"
     out = tmp_path / "sim"

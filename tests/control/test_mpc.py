@@ -10,7 +10,6 @@ import pickle
 import numpy as np
 import pytest
 
-from hvaclab import design
 from hvaclab.comfort import default_band
 from hvaclab.control import check_controller, make
 from hvaclab.control.base import Controller, command_min_of
@@ -26,8 +25,8 @@ needs_numba = pytest.mark.skipif(not COMPILED, reason="numba is not installed")
 
 
 @pytest.fixture(scope="module")
-def model():
-    return design.mpc_model(Plant())  # identified on the default plant (PRBS, 600 s)
+def model(default_mpc_model):
+    return default_mpc_model  # identified on the default plant (PRBS, 600 s)
 
 
 def _cvxpy_first_move(model, s: MpcSettings, xa, d, reference, u_prev):

@@ -34,7 +34,7 @@ from hvaclab.plant.plant import Plant
 from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop, PerfectForecast
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+SRC = Path(__file__).resolve().parents[2] / "src"
 #: A warm start, so that every controller cools from the first minutes.
 WARM = PlantState(temp_in=29.0, temp_mass=29.0)
 
@@ -63,6 +63,7 @@ def in_process(controller_id: str, hours: float):
     return kpis(loop.result().plant.timeseries, plant.dt, default_band())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("controller_id", "hours", "speedup"),
                          [("pi-hysteresis", 2.0, 200.0), ("mpc", 4.0, 400.0)])  # fmt: skip
 def test_run_over_modbus_matches_the_in_process_closed_loop(
@@ -105,6 +106,7 @@ def _runtime(port: int, log: Path, controller_id: str = "pi-hysteresis") -> Runt
                    PerfectForecast(plant.weather), store)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_lost_emulator_puts_the_runtime_in_fail_safe_and_back(tmp_path):
     speedup = 20.0  # a 60 s control period is 3 s of wall time
     emu = Emulator(Plant(initial=WARM), speedup=speedup, hold=True, watchdog=120.0)
@@ -172,6 +174,7 @@ def _start_runtime(port: int, log: Path) -> subprocess.Popen:
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path):
     emu = Emulator(Plant(initial=WARM), speedup=50.0)
     port = free_port()

@@ -296,6 +296,7 @@ def test_seer_rejects_bad_input(kwargs):
 # --- hvaclab validate -------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_validate_writes_the_reference_and_seer(tmp_path, capsys):
     assert main(["validate", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out

@@ -35,7 +35,7 @@ from hvaclab.plant.plant import Plant
 from hvaclab.plant.state import PlantState
 from hvaclab.weather import load_weather
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "docs" / "examples"
 WARM = PlantState(temp_in=29.0, temp_mass=29.0)
 
@@ -55,6 +55,7 @@ def _one_error_line(capsys) -> str:
 # --- a schedule on the unit's calendar -------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_weekly_ab_schedule_switches_at_its_boundaries_and_is_scored_per_period(tmp_path):
     shipped = EXAMPLES / "ab-weekly.toml"
     weekly = load_schedule(shipped)
@@ -117,6 +118,7 @@ def _identify(log: Path, out: Path) -> dict:
     return json.loads((out / "mismatch.json").read_text(encoding="utf-8"))
 
 
+@pytest.mark.slow
 def test_identify_from_a_log_puts_the_mismatch_between_unit_and_virtual_plant_in_numbers(
     tmp_path, capsys
 ):
@@ -242,6 +244,7 @@ def _chamber_run(tmp_path, emu_port, chamber_port, chamber_map, hours="1"):
                  "--chamber-map", str(chamber_map)])  # fmt: skip
 
 
+@pytest.mark.slow
 def test_the_chamber_set_point_follows_the_profile_on_the_units_clock(tmp_path):
     cmap = EXAMPLES / "chamber.toml"  # the shipped example: period 60 s, lead 300 s
     emu = Emulator(Plant(initial=WARM), speedup=300.0, hold=True)
@@ -262,6 +265,7 @@ def test_the_chamber_set_point_follows_the_profile_on_the_units_clock(tmp_path):
     assert np.allclose(table["temp_air"], table["setpoint"])
 
 
+@pytest.mark.slow
 def test_a_lost_chamber_is_an_alarm_not_a_fail_safe_and_recovers(tmp_path):
     cmap = EXAMPLES / "chamber.toml"
     emu = Emulator(Plant(initial=WARM), speedup=300.0, hold=True)
@@ -320,6 +324,7 @@ def test_a_profile_outside_the_chamber_set_point_range_is_one_error_line(tmp_pat
 # --- a unit without a clock register ---------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_without_a_clock_register_the_wall_clock_times_the_run_and_a_restart_goes_on(tmp_path):
     speedup = 40.0
     text = emulator_map_path().read_text(encoding="utf-8")

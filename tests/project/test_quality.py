@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # What ruff checks: the package, its tests and benchmarks, the guides' example code, and the
 # documentation site's configuration and gallery scripts (which run when the site builds).
 RUFF_PATHS = ("src", "tests", "benchmarks", "docs/examples", "docs/conf.py", "docs/gallery")
@@ -38,6 +38,7 @@ def test_ruff_format_changes_nothing():
     _check(_run("ruff", "format", "--check", *RUFF_PATHS))
 
 
+@pytest.mark.slow
 def test_mypy_finds_no_error_in_the_package():
     _check(_run("mypy"))
 

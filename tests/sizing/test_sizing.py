@@ -150,6 +150,7 @@ def test_ashpc_follows_the_unit_it_is_given():
     assert big["power_comp"] < small["power_comp"]
 
 
+@pytest.mark.slow
 def test_validate_command_writes_the_table(tmp_path):
     assert main(["validate", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "validation.json").read_text())

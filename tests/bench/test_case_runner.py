@@ -26,7 +26,7 @@ from hvaclab.interfaces.boptest.case import ResidentialCoolingCase
 from hvaclab.sim import ClosedLoop
 from hvaclab.weather import load_weather
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "hvaclab"
+SRC = Path(__file__).resolve().parents[2] / "src" / "hvaclab"
 #: A model-based controller (its design made on the scenario's plant) and the reference.
 IDS = ("mpc", reference_id())
 #: Columns a run is compared on (the plant's own, at every 10 s step).

@@ -57,7 +57,7 @@ def test_the_shipped_map_has_every_register_the_docs_list():
     assert {"clock", "temp_in", "rel_hum_in", "temp_out", "power_elec", "speed", "running",
             "alarm", "command", "energy_elec"} == set(reg_map.input)  # fmt: skip
     assert len(reg_map.spans()) == 1  # one read gives one consistent snapshot
-    docs = (Path(__file__).resolve().parents[1] / "docs" / "hardware.md").read_text(
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "hardware.md").read_text(
         encoding="utf-8"
     )
     for name in [*reg_map.holding, *reg_map.input]:

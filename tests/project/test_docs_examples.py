@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 BLOCK = re.compile(
     r"(<!-- test: skip \((?P<why>[^\n]*)\) -->\n)?```python\n(?P<code>.+?)\n```", re.S
 )
@@ -25,7 +25,15 @@ def blocks(path: Path) -> list[tuple[str, str | None]]:
     return [(m["code"], m["why"]) for m in BLOCK.finditer(text)]
 
 
-@pytest.mark.parametrize("page", _pages(), ids=lambda p: p.name)
+#: Pages whose examples run for longer than ~10 s (a BOPTEST test over a period).
+SLOW_PAGES = {"interfaces.md"}
+
+
+@pytest.mark.parametrize(
+    "page",
+    [pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW_PAGES else p for p in _pages()],
+    ids=lambda p: p.name,
+)
 def test_the_pages_python_runs(page, monkeypatch, tmp_path):
     import matplotlib
 

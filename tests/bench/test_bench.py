@@ -99,6 +99,7 @@ def default_run(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_benchmark_writes_every_file(default_run):
     out = default_run
     data = json.loads((out / "kpis.json").read_text())
@@ -123,6 +124,7 @@ def test_benchmark_writes_every_file(default_run):
     assert not list(out.glob(".staging-*"))
 
 
+@pytest.mark.slow
 def test_the_study_headline_on_our_plant(default_run):
     # Reported whatever it is (docs/study-comparison.md); these assertions only pin the
     # direction the physics gives: MPC + gradient uses less energy than PI + hysteresis.
@@ -135,6 +137,7 @@ def test_the_study_headline_on_our_plant(default_run):
     assert k["mpc-economic"]["energy_elec"] <= k["mpc-gradient"]["energy_elec"]
 
 
+@pytest.mark.slow
 def test_same_seed_gives_identical_kpis_apart_from_timing(tmp_path):
     args = ["--controllers", "on-off,mpc", "--forecast", "noisy:0.8", "--seed", "3"]
     first, second = tmp_path / "a", tmp_path / "b"
@@ -204,6 +207,7 @@ def test_bad_options_are_one_error_line_and_leave_no_report(case, tmp_path, caps
     assert not (out / "report.html").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Chromium is not installed")
 def test_report_loads_in_headless_chromium_without_console_errors(default_run, tmp_path):
     # Chromium's --enable-logging=stderr prints console messages; a broken page (bad image

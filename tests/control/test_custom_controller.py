@@ -14,7 +14,7 @@ from hvaclab.control.checks import CHECKS, check_controller
 from hvaclab.errors import ConfigError
 from hvaclab.model import StateSpaceModel
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "preview_thermostat.py"
+EXAMPLE = Path(__file__).resolve().parents[2] / "docs" / "examples" / "preview_thermostat.py"
 
 
 def _load_example():
