@@ -11,9 +11,9 @@ Rows:
    default: numba kernels, a reused DAQP workspace) and on the numpy reference
    (``MPC(..., fast=False)``, the implementation before), their replays interleaved in the same
    run; and the QP alone (``optimal_moves`` at precomputed estimates, the reference's).
-2. CVXPY + Clarabel: the same QP written from its definition (as ``tests/control/test_mpc.py``), with
-   Parameters for the state-dependent data, built once and re-solved; its first move is
-   checked against hvaclab's.
+2. CVXPY + Clarabel: the same QP written from its definition (as
+   ``tests/control/test_mpc.py``), with Parameters for the state-dependent data, built once
+   and re-solved; its first move is checked against hvaclab's.
 3. do-mpc: the same model and weights as closely as do-mpc allows (see the printed notes),
    ``make_step(x0)`` at hvaclab's estimates.
 4. hvaclab ``mpc-economic``: a full step over the replay of its own closed-loop run, fast

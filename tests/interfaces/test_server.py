@@ -16,7 +16,6 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 import uuid
 import weakref
 
@@ -309,12 +308,15 @@ def test_unknown_paths_keep_the_envelope(client):
 
 
 def test_tests_expire_and_are_capped():
-    registry = TestRegistry(max_tests=2, idle_timeout=0.05)
+    # Idle time is made, not waited for: a select may take longer than any short timeout on a
+    # loaded machine (the first one loads the year of data).
+    registry = TestRegistry(max_tests=2, idle_timeout=60.0)
     a = registry.select("residential_cooling")
     registry.select("residential_cooling")
     with pytest.raises(CapacityError, match="already runs 2 tests"):
         registry.select("residential_cooling")
-    time.sleep(0.1)  # both idle longer than the timeout
+    for case in registry.tests.values():
+        case.last_used -= 61.0  # both idle longer than the timeout
     registry.select("residential_cooling")  # purges the expired ones first
     assert a not in registry.tests and len(registry.tests) == 1
     with pytest.raises(ConfigError, match="Invalid testid"):
