@@ -137,9 +137,10 @@ def test_the_study_headline_on_our_plant(default_run):
     assert k["mpc-economic"]["energy_elec"] <= k["mpc-gradient"]["energy_elec"]
 
 
-@pytest.mark.slow
 def test_same_seed_gives_identical_kpis_apart_from_timing(tmp_path):
-    args = ["--controllers", "on-off,mpc", "--forecast", "noisy:0.8", "--seed", "3"]
+    # 12 h periods: the seed's noise and the MPC's design are those of any period length.
+    common = ["--controllers", "on-off,mpc", "--forecast", "noisy:0.8", "--hours", "12"]
+    args = [*common, "--seed", "3"]
     first, second = tmp_path / "a", tmp_path / "b"
     assert main(["benchmark", *args, "--out", str(first)]) == 0
     assert main(["benchmark", *args, "--out", str(second)]) == 0
@@ -158,8 +159,7 @@ def test_same_seed_gives_identical_kpis_apart_from_timing(tmp_path):
 
     assert stripped(first) == stripped(second)
     other = tmp_path / "c"
-    assert main(["benchmark", "--controllers", "on-off,mpc", "--forecast", "noisy:0.8",
-                 "--seed", "4", "--out", str(other)]) == 0  # fmt: skip
+    assert main(["benchmark", *common, "--seed", "4", "--out", str(other)]) == 0
     assert stripped(other) != stripped(first)  # the seed matters
 
 

@@ -45,19 +45,24 @@ def test_power_model_fit_recovers_a_convex_law_and_never_goes_concave():
     assert refit.p2 == 0.0  # the convex fit's boundary
 
 
-def _brute_force(mpc, xa, d, u_prev):
-    """Enumerate every on/off pattern of the binary blocks; solve each relaxed QP in cvxpy."""
-    h, nz = mpc._hessian, mpc._nz
-    s = mpc.settings
-    nb = len(s.blocks)
-    n = mpc._n
-    free = mpc._sx @ xa[:n] + mpc._sd @ d + xa[n]
-    f = _linear(mpc, xa, d, u_prev)
-    best = (np.inf, None)
-    for pattern in itertools.product([0.0, 1.0], repeat=s.binary_blocks):
-        z = cp.Variable(nz)
+class _BruteForce:
+    """Enumerate every on/off pattern of the binary blocks; solve each relaxed QP in cvxpy.
+
+    The QP of each pattern is written once, its data (free response, linear cost, pattern) as
+    cvxpy Parameters, and re-solved for each state: the same problems as writing them anew,
+    without canonicalising 16 of them per state."""
+
+    def __init__(self, mpc):
+        h, nz = mpc._hessian, mpc._nz
+        s = mpc.settings
+        nb = len(s.blocks)
+        self.mpc, self.n_binary = mpc, s.binary_blocks
+        self.free = cp.Parameter(mpc._su.shape[0])
+        self.f = cp.Parameter(nz)
+        self.pattern = cp.Parameter(s.binary_blocks)
+        self.z = z = cp.Variable(nz)
         u, delta, slack = z[:nb], z[nb : 2 * nb], z[2 * nb :]
-        y = free + mpc._su @ z[: 2 * nb]
+        y = self.free + mpc._su @ z[: 2 * nb]
         slack_of_step = slack[mpc._block_of]  # one slack per block, shared by its steps
         cons = [
             u <= delta,
@@ -67,16 +72,25 @@ def _brute_force(mpc, xa, d, u_prev):
             slack >= 0,
             y - slack_of_step <= s.band.upper - s.margin,
             y + slack_of_step >= s.band.lower + s.margin,
+            delta[: s.binary_blocks] == self.pattern,
         ]
-        cons += [delta[j] == pattern[j] for j in range(s.binary_blocks)]  # fmt: skip
-        prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(h)) + f @ z), cons)
-        prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
-        if prob.status == "optimal" and prob.value < best[0]:
-            best = (prob.value, z.value.copy())
-    return best
+        objective = 0.5 * cp.quad_form(z, cp.psd_wrap(h)) + self.f @ z
+        self.problem = cp.Problem(cp.Minimize(objective), cons)
+
+    def __call__(self, xa, d, u_prev):
+        mpc, n = self.mpc, self.mpc._n
+        self.free.value = mpc._sx @ xa[:n] + mpc._sd @ d + xa[n]
+        self.f.value = _linear(mpc, xa, d, u_prev)
+        best = (np.inf, None)
+        for pattern in itertools.product([0.0, 1.0], repeat=self.n_binary):
+            self.pattern.value = np.array(pattern)
+            self.problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10,
+                               tol_feas=1e-10)  # fmt: skip
+            if self.problem.status == "optimal" and self.problem.value < best[0]:
+                best = (self.problem.value, self.z.value.copy())
+        return best
 
 
-@pytest.mark.slow
 def test_branch_and_bound_finds_the_brute_force_optimum(models):
     # 40 random states and forecasts: the MIQP optimum (cost) from DAQP's branch and bound
     # equals the best of the 2^4 enumerated QPs (1e-6 relative on the cost: both exact up to
@@ -85,6 +99,7 @@ def test_branch_and_bound_finds_the_brute_force_optimum(models):
     rng = np.random.default_rng(5)
     p = mpc.settings.horizon
     nb = len(mpc.settings.blocks)
+    brute_force = _BruteForce(mpc)
     seen_on = seen_off = 0
     for _ in range(40):
         temp_out = rng.uniform(22.0, 40.0)
@@ -94,7 +109,7 @@ def test_branch_and_bound_finds_the_brute_force_optimum(models):
         z, status, _ = mpc.optimal_moves(xa, d, u_prev)
         assert status >= 1
         cost_bb = 0.5 * z @ mpc._hessian @ z + _linear(mpc, xa, d, u_prev) @ z
-        cost_bf, z_bf = _brute_force(mpc, xa, d, u_prev)
+        cost_bf, z_bf = brute_force(xa, d, u_prev)
         assert cost_bb == pytest.approx(cost_bf, rel=1e-6, abs=1e-9)
         assert round(z[nb]) == round(z_bf[nb])
         seen_on += z[nb] > 0.5

@@ -61,9 +61,9 @@ def test_the_weekly_ab_schedule_switches_at_its_boundaries_and_is_scored_per_per
     weekly = load_schedule(shipped)
     assert weekly.repeat and [h for _, h in weekly.blocks] == [168 * 3600.0] * 2
     a, b = weekly.controllers
-    # The same file with 4 h blocks instead of weeks: three periods in 12 simulated hours
-    # (A, B, then A again: the cycle repeats).
-    block = 4.0
+    # The same file with 3 h blocks instead of weeks: three periods in 9 simulated hours
+    # (A, B, then A again: the cycle repeats); the unit cools in each of them.
+    block = 3.0
     short = tmp_path / "ab.toml"
     text = shipped.read_text(encoding="utf-8")
     short.write_text(re.sub(r"hours = 168", f"hours = {block:g}", text), encoding="utf-8")
@@ -326,7 +326,9 @@ def test_a_profile_outside_the_chamber_set_point_range_is_one_error_line(tmp_pat
 
 @pytest.mark.slow
 def test_without_a_clock_register_the_wall_clock_times_the_run_and_a_restart_goes_on(tmp_path):
-    speedup = 40.0
+    # The runtime's time is speedup x wall time whatever the speed-up; x100 keeps a control
+    # period at 0.6 s of wall time, far above a loaded machine's stalls.
+    speedup = 100.0
     text = emulator_map_path().read_text(encoding="utf-8")
     no_clock = tmp_path / "unit.toml"
     no_clock.write_text(re.sub(r"(?m)^clock = .*\n", "", text), encoding="utf-8")
@@ -334,11 +336,11 @@ def test_without_a_clock_register_the_wall_clock_times_the_run_and_a_restart_goe
     emu = Emulator(Plant(initial=WARM), speedup=speedup)
     port = free_port()
     log = tmp_path / "log.sqlite"
-    hours = 0.2  # 720 s of the unit's time, 18 s of wall time
+    hours = 0.2  # 720 s of the unit's time, 7.2 s of wall time
     args = ["run", "--controller", "pi-hysteresis", "--modbus", f"127.0.0.1:{port}",
             "--map", str(no_clock), "--log", str(log), "--duration", str(hours)]  # fmt: skip
     with EmulatorThread(emu, port=port):
-        assert main([*args, "--map", str(emulator_map_path()), "--speedup", "40"]) == 2
+        assert main([*args, "--map", str(emulator_map_path()), "--speedup", "100"]) == 2
         assert main([*args, "--speedup", str(speedup)]) == 0
         assert emu.writes > 0
         assert main([*args, "--speedup", str(speedup)]) == 0

@@ -64,8 +64,11 @@ def in_process(controller_id: str, hours: float):
 
 
 @pytest.mark.slow
+# The speed-ups: 12 s of wall time each. The differences asserted below do not depend on them
+# (the same to 1e-5 at x200 and x400 for the PI, x400 and x800 for the MPC, measured on the
+# shared 2-core machine; the runtime keeps up to x3000: docs/hardware.md, "How fast").
 @pytest.mark.parametrize(("controller_id", "hours", "speedup"),
-                         [("pi-hysteresis", 2.0, 200.0), ("mpc", 4.0, 400.0)])  # fmt: skip
+                         [("pi-hysteresis", 2.0, 600.0), ("mpc", 4.0, 1200.0)])  # fmt: skip
 def test_run_over_modbus_matches_the_in_process_closed_loop(
     controller_id, hours, speedup, tmp_path, capsys
 ):
@@ -175,12 +178,30 @@ def _start_runtime(port: int, log: Path) -> subprocess.Popen:
 
 
 @pytest.mark.slow
-def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path):
-    emu = Emulator(Plant(initial=WARM), speedup=50.0)
+@pytest.fixture
+def start_runtime():
+    """``_start_runtime``, and any runtime still running when the test ends killed (a runtime
+    without ``--duration`` runs until it is stopped: a failed test must not leave it)."""
+    started: list[subprocess.Popen] = []
+
+    def start(port: int, log: Path) -> subprocess.Popen:
+        started.append(_start_runtime(port, log))
+        return started[-1]
+
+    yield start
+    for proc in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(30)
+
+
+def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path, start_runtime):
+    # x100: 300 s of the unit's rows are 3 s of wall time, three of the log's 1 s commits.
+    emu = Emulator(Plant(initial=WARM), speedup=100.0)
     port = free_port()
     log = tmp_path / "log.sqlite"
     with EmulatorThread(emu, port=port):
-        first = _start_runtime(port, log)
+        first = start_runtime(port, log)
         wait_for(lambda: log.exists() and _row_count(log) > 300, 120, "rows from the first run")
         before = _rows(log)  # committed rows, read while it writes
         first.send_signal(signal.SIGKILL)
@@ -189,7 +210,7 @@ def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path):
         after_kill = _rows(log)
         assert len(after_kill) >= len(before)
         assert after_kill.loc[before.index].equals(before)  # every committed row, unchanged
-        second = _start_runtime(port, log)
+        second = start_runtime(port, log)
         last = after_kill.index.max()
         wait_for(lambda: _rows(log).index.max() > last + 300, 120, "rows from the restart")
         second.send_signal(signal.SIGINT)

@@ -307,7 +307,6 @@ def test_a_loop_without_controller_needs_an_override(short_plant):
 # --- model-based controllers are designed on the plant they run on ----------------------------
 
 
-@pytest.mark.slow
 def test_simulate_designs_the_mpc_on_the_simulated_plant(shared_weather_dir, tmp_path, capsys):
     epw = shared_weather_dir / "chicago.epw"
     out = tmp_path / "sim"
