@@ -25,8 +25,6 @@ import pytest  # noqa: E402
 from hvaclab.control.base import Controller  # noqa: E402
 
 _HERE = Path(__file__).resolve().parent
-#: The repository's root folder.
-ROOT = _HERE.parent
 
 
 # --- spreading the suite over the workers ----------------------------------------------------

@@ -64,9 +64,10 @@ def in_process(controller_id: str, hours: float):
 
 
 @pytest.mark.slow
-# The speed-ups: 12 s of wall time each. The differences asserted below do not depend on them
-# (the same to 1e-5 at x200 and x400 for the PI, x400 and x800 for the MPC, measured on the
-# shared 2-core machine; the runtime keeps up to x3000: docs/hardware.md, "How fast").
+# The speed-ups: 12 s of wall time each. The differences asserted below hardly depend on them:
+# energy -0.10..-0.11 % (PI) and -0.005..-0.04 % (MPC), discomfort +0.003 K h, the same starts,
+# from x200 to x1200 (PI) and x400 to x2400 (MPC), measured on the shared 2-core machine while
+# the whole suite ran (docs/hardware.md, "How fast": the runtime keeps up to x3000).
 @pytest.mark.parametrize(("controller_id", "hours", "speedup"),
                          [("pi-hysteresis", 2.0, 600.0), ("mpc", 4.0, 1200.0)])  # fmt: skip
 def test_run_over_modbus_matches_the_in_process_closed_loop(
@@ -177,7 +178,6 @@ def _start_runtime(port: int, log: Path) -> subprocess.Popen:
     )  # fmt: skip
 
 
-@pytest.mark.slow
 @pytest.fixture
 def start_runtime():
     """``_start_runtime``, and any runtime still running when the test ends killed (a runtime
@@ -195,6 +195,7 @@ def start_runtime():
             proc.wait(30)
 
 
+@pytest.mark.slow
 def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path, start_runtime):
     # x100: 300 s of the unit's rows are 3 s of wall time, three of the log's 1 s commits.
     emu = Emulator(Plant(initial=WARM), speedup=100.0)
