@@ -29,37 +29,49 @@ def model(default_mpc_model):
     return default_mpc_model  # identified on the default plant (PRBS, 600 s)
 
 
-def _cvxpy_first_move(model, s: MpcSettings, xa, d, reference, u_prev):
+class _CvxpyFirstMove:
     """The same MPC problem written from its definition, with explicit states (no condensing).
 
     Conventions shared with hvaclab's MPC (REFERENCE section 3): outputs at k+1..k+p, moves at
     k..k+p-1, blocking [1, ..., 1, p-m+1], the feedthrough at k+p sees the held last move,
     the integrating disturbance w adds to the indoor temperature, one slack for the horizon.
+    Written once, the state, forecast, reference and last move as cvxpy Parameters, and
+    re-solved for each case (the same problem as writing it anew for each).
     """
-    p, m = s.prediction_horizon, s.control_horizon
-    row = model.output_names.index("temp_in")
-    a, b, e = np.asarray(model.A), np.asarray(model.B)[:, 0], np.asarray(model.E)[:, 0]
-    c, du, dd = np.asarray(model.C)[row], model.D[row, 0], model.F[row, 0]
-    n = a.shape[0]
-    v = cp.Variable(m)
-    eps = cp.Variable()
-    u = [v[min(i, m - 1)] for i in range(p + 1)]
-    x = [xa[:n]]
-    for i in range(p):
-        x.append(a @ x[-1] + b * u[i] + e * d[i])
-    y = [c @ x[i] + du * u[i] + dd * d[i] + xa[n] for i in range(1, p + 1)]
-    wy, wu = s.weight_output / s.output_scale, s.weight_mv / s.mv_scale
-    wdu = s.weight_mv_rate / s.mv_scale
-    cost = sum(cp.square(wy * (reference[i - 1] - y[i - 1])) for i in range(1, p + 1))
-    cost += sum(cp.square(wu * (u[i] - s.mv_target)) for i in range(p))
-    cost += sum(cp.square(wdu * (u[i] - (u_prev if i == 0 else u[i - 1]))) for i in range(p))
-    cost += s.slack_weight * cp.square(eps)
-    cons = [v >= s.mv_min, v <= s.mv_max, eps >= 0]
-    if s.band is not None:
-        cons += [yi <= s.band.upper + eps for yi in y] + [yi >= s.band.lower - eps for yi in y]
-    problem = cp.Problem(cp.Minimize(cost), cons)
-    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
-    return float(v.value[0]), float(eps.value)
+
+    def __init__(self, model, s: MpcSettings):
+        p, m = s.prediction_horizon, s.control_horizon
+        row = model.output_names.index("temp_in")
+        a, b, e = np.asarray(model.A), np.asarray(model.B)[:, 0], np.asarray(model.E)[:, 0]
+        c, du, dd = np.asarray(model.C)[row], model.D[row, 0], model.F[row, 0]
+        n = a.shape[0]
+        self.xa, self.d = cp.Parameter(n + 1), cp.Parameter(p + 1)
+        self.reference, self.u_prev = cp.Parameter(p), cp.Parameter()
+        self.v = v = cp.Variable(m)
+        self.eps = eps = cp.Variable()
+        xa, d, reference, u_prev = self.xa, self.d, self.reference, self.u_prev
+        u = [v[min(i, m - 1)] for i in range(p + 1)]
+        x = [xa[:n]]
+        for i in range(p):
+            x.append(a @ x[-1] + b * u[i] + e * d[i])
+        y = [c @ x[i] + du * u[i] + dd * d[i] + xa[n] for i in range(1, p + 1)]
+        wy, wu = s.weight_output / s.output_scale, s.weight_mv / s.mv_scale
+        wdu = s.weight_mv_rate / s.mv_scale
+        cost = sum(cp.square(wy * (reference[i - 1] - y[i - 1])) for i in range(1, p + 1))
+        cost += sum(cp.square(wu * (u[i] - s.mv_target)) for i in range(p))
+        cost += sum(cp.square(wdu * (u[i] - (u_prev if i == 0 else u[i - 1]))) for i in range(p))
+        cost += s.slack_weight * cp.square(eps)
+        cons = [v >= s.mv_min, v <= s.mv_max, eps >= 0]
+        if s.band is not None:
+            cons += [yi <= s.band.upper + eps for yi in y] + [yi >= s.band.lower - eps for yi in y]
+        self.problem = cp.Problem(cp.Minimize(cost), cons)
+
+    def __call__(self, xa, d, reference, u_prev):
+        self.xa.value, self.d.value = xa, d
+        self.reference.value, self.u_prev.value = reference, u_prev
+        self.problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12,
+                           tol_feas=1e-12)  # fmt: skip
+        return float(self.v.value[0]), float(self.eps.value)
 
 
 def _random_cases(model, mpc, n_cases, seed):
@@ -84,11 +96,12 @@ def test_first_move_equals_an_independent_cvxpy_formulation(model, control_horiz
     # move: DAQP is exact (active set); Clarabel is run to 1e-12.
     s = MpcSettings(control_horizon=control_horizon)
     mpc = MPC(model, s)
+    cvxpy_first_move = _CvxpyFirstMove(model, mpc.settings)
     slack_active = 0
     for xa, d, ref, u_prev in _random_cases(model, mpc, 100, seed=control_horizon):
         z, status, _ = mpc.optimal_moves(xa, d, ref, u_prev)
         assert status >= 1
-        u_ref, eps_ref = _cvxpy_first_move(model, mpc.settings, xa, d, ref, u_prev)
+        u_ref, eps_ref = cvxpy_first_move(xa, d, ref, u_prev)
         assert z[0] == pytest.approx(u_ref, abs=1e-6)
         assert z[-1] == pytest.approx(eps_ref, abs=1e-5)
         slack_active += z[-1] > 1e-6
