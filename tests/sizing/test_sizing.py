@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from hvaclab.cli import main
 from hvaclab.errors import ConfigError, SolverError
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.sizing import ashpc_point, default_compressor_map, validation_table
@@ -151,8 +150,9 @@ def test_ashpc_follows_the_unit_it_is_given():
 
 
 @pytest.mark.slow
-def test_validate_command_writes_the_table(tmp_path):
-    assert main(["validate", "--out", str(tmp_path)]) == 0
+@pytest.mark.xdist_group("validate_run")
+def test_validate_command_writes_the_table(validate_run):
+    tmp_path, _ = validate_run
     data = json.loads((tmp_path / "validation.json").read_text())
     point = data["points"][0]
     assert set(point) >= {"temp_out", "temp_in", "speed", "ashpc", "plant", "error_pct"}

@@ -297,9 +297,9 @@ def test_seer_rejects_bad_input(kwargs):
 
 
 @pytest.mark.slow
-def test_validate_writes_the_reference_and_seer(tmp_path, capsys):
-    assert main(["validate", "--out", str(tmp_path)]) == 0
-    printed = capsys.readouterr().out
+@pytest.mark.xdist_group("validate_run")
+def test_validate_writes_the_reference_and_seer(validate_run):
+    tmp_path, printed = validate_run
     assert "EnergyPlus" in printed and "SEER" in printed and "EER" in printed
     data = json.loads((tmp_path / "validation.json").read_text())
     assert data["points"]  # the ASHPC table is still there
