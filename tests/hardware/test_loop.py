@@ -34,7 +34,7 @@ from hvaclab.plant.plant import Plant
 from hvaclab.plant.state import PlantState
 from hvaclab.sim import ClosedLoop, PerfectForecast
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+SRC = Path(__file__).resolve().parents[2] / "src"
 #: A warm start, so that every controller cools from the first minutes.
 WARM = PlantState(temp_in=29.0, temp_mass=29.0)
 
@@ -63,8 +63,13 @@ def in_process(controller_id: str, hours: float):
     return kpis(loop.result().plant.timeseries, plant.dt, default_band())
 
 
+@pytest.mark.slow
+# The speed-ups: 12 s of wall time each. The differences asserted below hardly depend on them:
+# energy -0.10..-0.11 % (PI) and -0.005..-0.04 % (MPC), discomfort +0.003 K h, the same starts,
+# from x200 to x1200 (PI) and x400 to x2400 (MPC), measured on the shared 2-core machine while
+# the whole suite ran (docs/hardware.md, "How fast": the runtime keeps up to x3000).
 @pytest.mark.parametrize(("controller_id", "hours", "speedup"),
-                         [("pi-hysteresis", 2.0, 200.0), ("mpc", 4.0, 400.0)])  # fmt: skip
+                         [("pi-hysteresis", 2.0, 600.0), ("mpc", 4.0, 1200.0)])  # fmt: skip
 def test_run_over_modbus_matches_the_in_process_closed_loop(
     controller_id, hours, speedup, tmp_path, capsys
 ):
@@ -105,6 +110,7 @@ def _runtime(port: int, log: Path, controller_id: str = "pi-hysteresis") -> Runt
                    PerfectForecast(plant.weather), store)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_lost_emulator_puts_the_runtime_in_fail_safe_and_back(tmp_path):
     speedup = 20.0  # a 60 s control period is 3 s of wall time
     emu = Emulator(Plant(initial=WARM), speedup=speedup, hold=True, watchdog=120.0)
@@ -172,12 +178,31 @@ def _start_runtime(port: int, log: Path) -> subprocess.Popen:
     )  # fmt: skip
 
 
-def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path):
-    emu = Emulator(Plant(initial=WARM), speedup=50.0)
+@pytest.fixture
+def start_runtime():
+    """``_start_runtime``, and any runtime still running when the test ends killed (a runtime
+    without ``--duration`` runs until it is stopped: a failed test must not leave it)."""
+    started: list[subprocess.Popen] = []
+
+    def start(port: int, log: Path) -> subprocess.Popen:
+        started.append(_start_runtime(port, log))
+        return started[-1]
+
+    yield start
+    for proc in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(30)
+
+
+@pytest.mark.slow
+def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path, start_runtime):
+    # x100: 300 s of the unit's rows are 3 s of wall time, three of the log's 1 s commits.
+    emu = Emulator(Plant(initial=WARM), speedup=100.0)
     port = free_port()
     log = tmp_path / "log.sqlite"
     with EmulatorThread(emu, port=port):
-        first = _start_runtime(port, log)
+        first = start_runtime(port, log)
         wait_for(lambda: log.exists() and _row_count(log) > 300, 120, "rows from the first run")
         before = _rows(log)  # committed rows, read while it writes
         first.send_signal(signal.SIGKILL)
@@ -186,7 +211,7 @@ def test_a_runtime_killed_and_restarted_loses_no_committed_row(tmp_path):
         after_kill = _rows(log)
         assert len(after_kill) >= len(before)
         assert after_kill.loc[before.index].equals(before)  # every committed row, unchanged
-        second = _start_runtime(port, log)
+        second = start_runtime(port, log)
         last = after_kill.index.max()
         wait_for(lambda: _rows(log).index.max() > last + 300, 120, "rows from the restart")
         second.send_signal(signal.SIGINT)

@@ -19,8 +19,8 @@ from hvaclab.plant.plant import Plant
 from hvaclab.sim import ClosedLoop, PerfectForecast, run_closed_loop
 from hvaclab.units import COLUMN_UNITS
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "hvaclab"
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+SRC = Path(__file__).resolve().parents[2] / "src" / "hvaclab"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 # --- no controller picked out by its id outside the registry ---------------------------------
@@ -194,13 +194,6 @@ def test_the_context_reaches_only_the_controllers_that_take_it():
 
 
 # --- one closed loop: the service, the Gym env and run_closed_loop agree ----------------------
-
-
-@pytest.fixture(scope="module")
-def short_plant():
-    from hvaclab.weather import tirana_2023_07
-
-    return Plant(weather=tirana_2023_07().select(hours=12.0))
 
 
 def _overrides(n_steps: int):
