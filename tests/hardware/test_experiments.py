@@ -8,11 +8,15 @@ asserts on wall time."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import logging
 import math
+import os
 import re
 import socket
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -99,18 +103,36 @@ def test_the_weekly_ab_schedule_switches_at_its_boundaries_and_is_scored_per_per
 # --- identification from a log ---------------------------------------------------------------
 
 
-def _excitation_log(tmp_path: Path, name: str, plant: Plant, hours: float) -> Path:
+def _excitation_logs(tmp_path: Path, plants: dict[str, Plant], hours: float) -> dict[str, Path]:
+    """The multilevel excitation played on each plant, all at once: an emulator each (threads
+    of this process), each driven by an ``hvaclab run`` process of its own; their logs."""
     # An excitation's levels are known ahead and held for 600 s: the command's arrival within
     # a plant step is all a high speed-up changes (both sides use the applied command).
-    emu = Emulator(plant, speedup=3000.0, hold=True)
-    port = free_port()
-    log = tmp_path / f"{name}.sqlite"
-    with EmulatorThread(emu, port=port):
-        status = main(["run", "--excitation", "multilevel", "--seed", "3",
-                       "--modbus", f"127.0.0.1:{port}", "--log", str(log),
-                       "--duration", str(hours)])  # fmt: skip
-    assert status == 0
-    return log
+    logs = {name: tmp_path / f"{name}.sqlite" for name in plants}
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    with contextlib.ExitStack() as stack:
+        runs: dict[str, subprocess.Popen] = {}
+        for name, plant in plants.items():
+            port = free_port()
+            stack.enter_context(
+                EmulatorThread(Emulator(plant, speedup=3000.0, hold=True), port=port)
+            )
+            runs[name] = subprocess.Popen(
+                [sys.executable, "-m", "hvaclab.cli", "run", "--excitation", "multilevel",
+                 "--seed", "3", "--modbus", f"127.0.0.1:{port}", "--log", str(logs[name]),
+                 "--duration", str(hours)],
+                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+            )  # fmt: skip
+        try:
+            for proc in runs.values():
+                _, err = proc.communicate(timeout=600)
+                assert proc.returncode == 0, err
+        finally:
+            for proc in runs.values():
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait(30)
+    return logs
 
 
 def _identify(log: Path, out: Path) -> dict:
@@ -123,7 +145,10 @@ def test_identify_from_a_log_puts_the_mismatch_between_unit_and_virtual_plant_in
     tmp_path, capsys
 ):
     hours = 24.0  # 144 samples: the order search needs a day of levels to be well posed
-    same = _excitation_log(tmp_path, "same", Plant(), hours)
+    # The unit that is the virtual plant, and one that is not (a bigger, heavier house).
+    other_house = HouseParams(floor_area=180.0, mass_class="heavy")
+    logs = _excitation_logs(tmp_path, {"same": Plant(), "other": Plant(house=other_house)}, hours)
+    same = logs["same"]
     # The excitation was played as the design stage makes it, one level per 600 s.
     calls = read_log(same)["calls"]
     levels = Excitation("multilevel", hours * 3600.0, seed=3,
@@ -158,8 +183,7 @@ def test_identify_from_a_log_puts_the_mismatch_between_unit_and_virtual_plant_in
     assert built["mpc"].sample_time == 600.0
     assert "virtual model on unit data" in capsys.readouterr().out
     # A unit that is not the virtual plant (a bigger, heavier house): the same numbers show it.
-    other = Plant(house=HouseParams(floor_area=180.0, mass_class="heavy"))
-    differ = _identify(_excitation_log(tmp_path, "other", other, hours), tmp_path / "other")
+    differ = _identify(logs["other"], tmp_path / "other")
     d = differ["mismatch"]
     assert d["plant_fit_pct"]["temp_in"] < m["plant_fit_pct"]["temp_in"] - 20.0
     assert abs(d["plant_bias"]["temp_in"]) > 0.5  # K: its load differs, so does its air
@@ -169,7 +193,7 @@ def test_identify_from_a_log_puts_the_mismatch_between_unit_and_virtual_plant_in
 
 
 def test_identify_from_a_log_too_short_is_one_error_line(tmp_path, capsys):
-    log = _excitation_log(tmp_path, "short", Plant(), 2.0)
+    log = _excitation_logs(tmp_path, {"short": Plant()}, 2.0)["short"]
     assert main(["identify", "--data", str(log), "--out", str(tmp_path / "x")]) == 2
     assert "consecutive complete samples" in _one_error_line(capsys)
 
