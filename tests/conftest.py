@@ -49,6 +49,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     - The tests of a module that use one of its module-scoped fixtures (a benchmark run, a
       server, an identification) form one ``xdist_group``, so the fixture is made once on one
       worker instead of on each; the module's other tests go to whichever worker is free.
+      (Tests of several modules that read one costly session fixture carry an explicit
+      ``xdist_group`` of their own: ``default_benchmark``, ``validate_run``.)
     - The ``slow`` tests, and the groups that hold one, are handed out first (a stable sort:
       each keeps its place otherwise), so that no long test starts last while the other
       worker idles.

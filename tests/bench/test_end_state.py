@@ -91,6 +91,7 @@ def test_the_benchmarks_table_applies_the_correction_to_its_own_runs(tmp_path):
     assert payload["end_state"]["reference"] == reference_id()
 
 
+@pytest.mark.xdist_group("default_benchmark")  # its readers on one worker: it runs once
 def test_energies_converge_with_the_warmup(default_benchmark):
     # 24 h against 72 h of warm-up (the bundled profile's first day repeated): energies within
     # 0.5 % (measured: 0.01-0.10 % for the classical controllers). An MPC too (its model is

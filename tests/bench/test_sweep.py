@@ -510,6 +510,7 @@ def _quiet_console():
     return Console(file=io.StringIO(), width=120)
 
 
+@pytest.mark.xdist_group("default_benchmark")  # its readers on one worker: it runs once
 def test_a_case_runs_the_benchmarks_warmup_and_gives_its_kpis(default_benchmark):
     # The same controller on the same plant: a sweep case and the benchmark agree to 1e-9,
     # both after the default 24 h warm-up (left out of the KPIs).
