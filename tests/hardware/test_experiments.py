@@ -107,7 +107,9 @@ def _excitation_logs(tmp_path: Path, plants: dict[str, Plant], hours: float) -> 
     """The multilevel excitation played on each plant, all at once: an emulator each (threads
     of this process), each driven by an ``hvaclab run`` process of its own; their logs."""
     # An excitation's levels are known ahead and held for 600 s: the command's arrival within
-    # a plant step is all a high speed-up changes (both sides use the applied command).
+    # a plant step is all a high speed-up changes (both sides use the applied command). x2000:
+    # a control instant is missed if the runtime stalls for 0.3 s (x3000 missed some while
+    # two runs shared the loaded machine).
     logs = {name: tmp_path / f"{name}.sqlite" for name in plants}
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     with contextlib.ExitStack() as stack:
@@ -115,7 +117,7 @@ def _excitation_logs(tmp_path: Path, plants: dict[str, Plant], hours: float) -> 
         for name, plant in plants.items():
             port = free_port()
             stack.enter_context(
-                EmulatorThread(Emulator(plant, speedup=3000.0, hold=True), port=port)
+                EmulatorThread(Emulator(plant, speedup=2000.0, hold=True), port=port)
             )
             runs[name] = subprocess.Popen(
                 [sys.executable, "-m", "hvaclab.cli", "run", "--excitation", "multilevel",

@@ -45,6 +45,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def listening(port: int) -> bool:
+    """Whether a server accepts connections on the port."""
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=1.0):
+            return True
+    except OSError:
+        return False
+
+
 def wait_for(condition, timeout: float, what: str) -> None:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -124,7 +133,9 @@ def test_a_lost_emulator_puts_the_runtime_in_fail_safe_and_back(tmp_path):
         wait_for(lambda: runtime.mode == "control" and emu.clock > 3 * period, 60, "control")
         assert emu.remote
         emu.network(False)
-        down = emu.sim_now()
+        down = emu.sim_now()  # asked for: the server closes at the emulator's next wake-up
+        wait_for(lambda: not listening(port), 30, "the emulator's server to close")
+        closed = emu.sim_now()  # no reading can be answered after this
         wait_for(lambda: "comm" in runtime.faults, 60, "the comm alarm")
         # Within two control periods of the unit's clock (the runtime's own estimate of it).
         alarm_time = runtime.alarms[-1][0]
@@ -151,7 +162,7 @@ def test_a_lost_emulator_puts_the_runtime_in_fail_safe_and_back(tmp_path):
     # Nothing could be read during the outage: a gap in the readings, then control again.
     readings = content["readings"]
     gap = int(np.argmax(np.diff(readings.index.to_numpy())))
-    assert readings.index[gap] <= down <= readings.index[gap + 1]
+    assert readings.index[gap] <= closed and down <= readings.index[gap + 1]
     assert readings.index[gap + 1] - readings.index[gap] > period
     assert readings["mode"].iloc[-1] == "control"
 
