@@ -1,4 +1,4 @@
-# The checks CI runs (tests/test_quality.py), before each commit: `pre-commit install` once in
+# The checks CI runs (tests/project/test_quality.py), before each commit: `pre-commit install` once in
 # the development environment, installed editable (`pip install -e ".[test]"`, so that
 # lint-imports reads the working tree's package). The settings are pyproject.toml's.
 # Pins: ruff's is the version the [test] extra installs today (`ruff --version`); bump them

@@ -16,7 +16,7 @@ References
 .. [1] EN 16798-1:2019, Energy performance of buildings - Ventilation for buildings - Part 1:
    Indoor environmental input parameters (annex B, default operative temperature ranges for
    mechanically cooled buildings; residential, living spaces). The ranges come from PMV
-   limits (I 0.2, II 0.5, III 0.7) at 0.5 clo and 1.2 met; ``tests/test_comfort_reference.py``
+   limits (I 0.2, II 0.5, III 0.7) at 0.5 clo and 1.2 met; ``tests/core/test_comfort_reference.py``
    checks ours against pythermalcomfort's ISO 7730 PMV.
 
 Operative temperature is ISO 13790's 0.3 air + 0.7 star node, not ISO 7730's air/mean-radiant

@@ -36,7 +36,7 @@ numba kernels, and one DAQP workspace (``daqp.Model``) set up once and updated w
 term and bounds each period: the 39-variable MIQP's set-up is done once instead of in every
 ``daqp.solve``, and a step takes about a third of the reference's (``benchmarks/bench_mpc.py``).
 The reused workspace takes another iteration path through the branch and bound (the same
-nodes); ``tests/test_mpc_economic.py`` checks over a closed loop that both give the same
+nodes); ``tests/control/test_mpc_economic.py`` checks over a closed loop that both give the same
 commands, QP status, nodes, prediction and discomfort to 1e-9 and the same plan energy to 1e-8
 relative (its far, relaxed blocks show the other path; 7e-10 measured).
 """

@@ -24,7 +24,7 @@ share of the duty. The coil is taken as all dry or all wet, whichever analysis g
 duty (Braun [2]_: this is close to the partly wet coil; the wet analysis wins where the
 entering air is above saturation at the apparatus dew point). Saturation is taken over liquid
 water even below 0 °C: frosting is not modelled (a cooling-mode indoor coil runs above 0 °C in
-any normal operation). ``tests/test_heat_pump.py`` checks the closed form against a marching
+any normal operation). ``tests/plant/test_heat_pump.py`` checks the closed form against a marching
 solution of the local balances along the coil.
 
 References

@@ -4,7 +4,7 @@ The plant's time loop compiled with numba.
 The same arithmetic as :func:`hvaclab.plant.reference.run_steps`, in the same order, on numpy
 arrays.
 
-The pure-Python loop stays the reference (``Plant(fast=False)``); ``tests/test_kernel.py``
+The pure-Python loop stays the reference (``Plant(fast=False)``); ``tests/plant/test_kernel.py``
 checks that both give the same trajectory to 1e-9 for constant, stepped and cycling commands.
 Compilation happens once per machine: numba caches the machine code on disk (next to this
 module, or in its user-wide cache when the package folder is read-only), so later processes

@@ -5,7 +5,7 @@ The plant's reference time loop: pure-Python floats throughout, no numpy in the 
 compiled loop (:mod:`hvaclab.plant.kernel`) does the same arithmetic in the same order.
 The reference derives its constants from the unit, the house and the discretised network
 itself rather than from the kernel's packed parameter vector (:mod:`hvaclab.plant.packing`),
-so that ``tests/test_kernel.py``, comparing the two loops, checks the packing too.
+so that ``tests/plant/test_kernel.py``, comparing the two loops, checks the packing too.
 """
 
 from __future__ import annotations
