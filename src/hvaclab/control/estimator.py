@@ -12,8 +12,8 @@ the new measurement, then propagated with the inputs that were really applied.
 :meth:`OutputDisturbanceKalman.update` is the reference, in numpy;
 :meth:`OutputDisturbanceKalman.update_fast` does the same arithmetic in a small numba kernel
 (:func:`kalman_update`) on a preallocated estimate, for the controllers' fast paths (a few
-microseconds less of small-array overhead per period). ``tests/control/test_mpc.py`` checks that both
-give the same closed loop to 1e-9. Without numba, :data:`AVAILABLE` is False and the
+microseconds less of small-array overhead per period). ``tests/control/test_mpc.py`` checks
+that both give the same closed loop to 1e-9. Without numba, :data:`AVAILABLE` is False and the
 controllers use the reference.
 """
 
