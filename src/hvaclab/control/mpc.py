@@ -29,14 +29,14 @@ period by DAQP, a dual active-set solver: only the linear term and the constrain
 updated. If the solver fails, the last move is held and the failure recorded.
 
 Two implementations of :meth:`MPC.step` give the same commands and info to 1e-9
-(``tests/control/test_mpc.py``, over a closed-loop replay): the reference
-(``MPC(..., fast=False)``), in numpy, through :meth:`MPC.estimate`, :meth:`MPC.qp` and
-``daqp.solve``; and the default fast path, which does the same arithmetic in two small numba
-kernels on preallocated arrays (the Kalman update, :func:`hvaclab.control.estimator.kalman_update`, then the QP's state-dependent
-data, :func:`qp_data`) and re-solves one DAQP workspace (``daqp.Model``, set up once, each
-solve started cold as ``daqp.solve`` does). A step of the study's problem costs about a third
-of the reference's (``benchmarks/bench_mpc.py``); at these sizes the time was numpy's per-call
-overhead, not arithmetic.
+(``tests/control/test_mpc.py``, over a closed-loop replay): the reference (``MPC(...,
+fast=False)``), in numpy, through :meth:`MPC.estimate`, :meth:`MPC.qp` and ``daqp.solve``; and
+the default fast path, which does the same arithmetic in two small numba kernels on
+preallocated arrays (the Kalman update, :func:`hvaclab.control.estimator.kalman_update`, then
+the QP's state-dependent data, :func:`qp_data`) and re-solves one DAQP workspace
+(``daqp.Model``, set up once, each solve started cold as ``daqp.solve`` does). A step of the
+study's problem costs about a third of the reference's (``benchmarks/bench_mpc.py``); at these
+sizes the time was numpy's per-call overhead, not arithmetic.
 
 References
 ----------
