@@ -358,7 +358,7 @@ def run_benchmark(
     def design_one(name: str | None) -> tuple[Any, Exception | None]:
         try:
             if name is None:
-                return identification(plant, "step"), None
+                return identification(plant, warmup=warmup_s), None
             return cached_design(name, plant), None
         except Exception as exc:
             return None, exc
