@@ -12,20 +12,14 @@ weather::
     print(result.kpi_frame()[["energy_elec", "discomfort"]])
     print(result.recommend())                       # "mpc-economic"
 
-The public names are imported on first use, so ``import hvaclab`` (and ``hvaclab --help``)
-stays quick.
+The public names (and ``__version__``) are looked up on first use, so ``import hvaclab`` (and
+``hvaclab --help``) stays quick.
 """
 
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
-
-try:
-    __version__ = version("hvaclab")
-except PackageNotFoundError:  # running from a source tree without an install
-    __version__ = "0.0.0+unknown"
 
 #: Public name -> the module that defines it.
 _PUBLIC = {
@@ -56,7 +50,20 @@ _PUBLIC = {
 __all__ = ["__version__", *sorted(_PUBLIC)]
 
 
+def _version() -> str:
+    """The installed distribution's version (importlib.metadata: read on first use)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hvaclab")
+    except PackageNotFoundError:  # running from a source tree without an install
+        return "0.0.0+unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":  # looked up on first use: importlib.metadata costs ~0.1 s
+        globals()[name] = value = _version()
+        return value
     module = _PUBLIC.get(name)
     if module is None:
         raise AttributeError(f"module 'hvaclab' has no attribute {name!r}")

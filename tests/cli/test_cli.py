@@ -127,19 +127,29 @@ def test_console_script_runs_as_installed(tmp_path):
     assert subprocess.run([*cmd, "--version"], capture_output=True, text=True).returncode == 0
 
 
-def test_help_loads_no_command_s_libraries():
-    # Each command imports what it runs when it runs: --help (and the BLAS thread setting,
-    # which counts only before numpy is loaded) must not wait for SciPy or CoolProp.
+@pytest.mark.parametrize(
+    ("args", "shows"),
+    [
+        (["--help"], "Commands:"),
+        (["simulate", "--help"], "--controller"),
+        (["benchmark", "--help"], "--controllers"),
+        (["simulate", "--list"], "mpc-economic"),
+    ],
+)
+def test_help_and_the_list_load_no_command_s_libraries(args, shows):
+    # Each command imports what it runs when it runs: --help and --list (and the BLAS thread
+    # setting, which counts only before numpy is loaded) must not wait for numpy, SciPy or
+    # CoolProp; --list reads the registry, which builds no controller.
     code = (
         "import sys\n"
         "from hvaclab.cli import main\n"
-        "assert main(['--help']) == 0\n"
+        f"assert main({args!r}) == 0\n"
         "print(sorted({m.split('.')[0] for m in sys.modules} & "
-        "{'numpy', 'scipy', 'CoolProp', 'pandas', 'matplotlib'}))\n"
+        "{'numpy', 'scipy', 'CoolProp', 'pandas', 'matplotlib', 'numba', 'daqp'}))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert "Commands:" in done.stdout
+    assert shows in done.stdout
     assert done.stdout.strip().splitlines()[-1] == "[]"
 
 

@@ -21,7 +21,7 @@ from typing import Annotated
 
 import typer
 
-from hvaclab import __version__, progress
+from hvaclab import progress
 from hvaclab.errors import ConfigError, HvaclabError
 
 #: Exit status of a success.
@@ -51,6 +51,8 @@ app = typer.Typer(
 
 def _version(value: bool):
     if value:
+        from hvaclab import __version__
+
         print(f"hvaclab {__version__}")
         raise typer.Exit()
 

@@ -9,7 +9,6 @@ from typing import Annotated
 
 import typer
 
-from hvaclab import __version__
 from hvaclab.cli.common import RUN, log, make_console, open_output, out_path, started
 
 
@@ -41,7 +40,7 @@ def identify(
     from rich.table import Table
     from rich.text import Text
 
-    from hvaclab import io, progress
+    from hvaclab import __version__, io, progress
     from hvaclab.design import identification, plant_fingerprint
     from hvaclab.errors import ConfigError
     from hvaclab.ident import summary_table

@@ -9,7 +9,6 @@ from typing import Annotated
 
 import typer
 
-from hvaclab import __version__
 from hvaclab.cli.common import RUN, log, make_console, model_design, open_output, out_path, started
 
 
@@ -63,7 +62,13 @@ def simulate(
         ),
     ] = None,
     list_controllers: Annotated[
-        bool, typer.Option("--list", help="List the controller ids and exit.")
+        bool,
+        typer.Option(
+            "--list",
+            help="List the controller ids and exit.",
+            is_eager=True,
+            callback=lambda value: _list_and_exit(value),
+        ),
     ] = False,
 ):
     """One run of the plant, open loop (--speed, --speed-profile) or closed loop (--controller).
@@ -72,12 +77,14 @@ def simulate(
     unit) unless --model is given. A closed-loop run starts with the benchmark's warm-up and
     reports the benchmark's KPIs. Writes timeseries.csv, summary.json and simulate.png to --out.
     """
-    from hvaclab import io, progress
+    if list_controllers:  # before the run's imports: the registry alone is quick
+        _print_controllers()
+        return
+    from hvaclab import __version__, io, progress
     from hvaclab.bench.case import run_case
     from hvaclab.bench.kpis import KPI_UNITS, short_cycling
     from hvaclab.bench.provenance import model_order, provenance
     from hvaclab.comfort import comfort_definition, default_band
-    from hvaclab.control import registered
     from hvaclab.errors import CommandError
     from hvaclab.plant.plant import check_command
     from hvaclab.ranges import check_step
@@ -86,9 +93,6 @@ def simulate(
     from hvaclab.units import SECONDS_PER_HOUR
     from hvaclab.weather import load_weather
 
-    if list_controllers:
-        print("\n".join(registered()))
-        return
     given = [v is not None for v in (speed, speed_profile, controller)]
     if sum(given) != 1:
         raise CommandError("give exactly one of --speed, --speed-profile and --controller")
@@ -180,6 +184,26 @@ def simulate(
         io.write_json(stage / "summary.json", summary)
         output.commit()
     _print_summary(summary, out_dir)
+
+
+def _list_and_exit(value: bool) -> None:
+    """``--list`` as an eager option: answered before the other options are converted.
+
+    typer converts the others with pydantic, whose import alone takes longer than the list.
+    """
+    if value:
+        _print_controllers()
+        raise typer.Exit()
+
+
+def _print_controllers() -> None:
+    """``--list``: each registered id and its one-line summary."""
+    from hvaclab.control.registry import specs
+
+    known = specs()
+    width = max((len(s.id) for s in known), default=0)
+    for s in known:
+        print(f"{s.id:<{width}}  {s.summary}".rstrip())
 
 
 def _print_summary(summary: dict, out_dir: Path) -> None:

@@ -20,11 +20,13 @@ solve time) for the logs.
 from __future__ import annotations
 
 import math
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.observation import Observation
-from hvaclab.weather.forecast import Forecast
+
+if TYPE_CHECKING:  # the weather package (pandas, pvlib) is not needed to define a controller
+    from hvaclab.weather.forecast import Forecast
 
 __all__ = [
     "ComfortBand",

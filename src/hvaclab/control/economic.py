@@ -46,20 +46,19 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 import daqp
 import numpy as np
 
-from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller
+from hvaclab.control.base import Controller
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
 from hvaclab.control.mpc import DaqpWorkspace, check_stable, with_command_min
+from hvaclab.control.settings import EconomicSettings
 from hvaclab.errors import ConfigError, ModelFileError
 from hvaclab.model.statespace import StateSpaceModel
-from hvaclab.ranges import check_positive
 from hvaclab.units import SECONDS_PER_HOUR
 
 _INF = 1e30
@@ -141,71 +140,6 @@ def _plan_totals(
 #: The compiled QP data and plan totals (typed aliases of the numba dispatchers).
 qp_data: Callable[..., None] = _qp_data
 plan_totals: Callable[..., Any] = _plan_totals
-
-
-@dataclass(frozen=True)
-class EconomicSettings:
-    """Settings of ``mpc-economic``."""
-
-    sample_time: float = 600.0
-    """Control period; the model's sample time. [s]"""
-    blocks: tuple[int, ...] = (1, 1, 1, 1, 2, 2, 4, 6, 6, 12, 12, 12, 12)
-    """Lengths of the move blocks; their sum is the prediction horizon (default 72 = 12 h: long
-    enough to see that cooling the building mass at dawn, at a high COP, lowers the afternoon
-    load). [-]"""
-    band: ComfortBand = field(default_factory=default_band)
-    """Comfort band (soft)."""
-    binary_blocks: int = 4
-    """How many leading blocks carry a binary on/off decision; later blocks relax it to
-    [0, 1] (far moves are re-planned anyway: the relaxation buys a long horizon cheaply). [-]"""
-    margin: float = 0.05
-    """The optimiser aims this far inside the band's limits (model error). [K]"""
-    discomfort_price: float = 5.0
-    """Linear price of discomfort. [kWh per K h]"""
-    discomfort_price_quadratic: float = 20.0
-    """Quadratic price of discomfort. [kWh per (K^2 h)]"""
-    weight_rate: float = 1.0
-    """Penalty on command changes between blocks. [kWh per unit command squared]"""
-    command_min: float | None = None
-    """The unit's smallest running command; None: the temperature model's (the command's
-    :attr:`~hvaclab.model.StateSpaceModel.input_min`, which the design stage records). [-]"""
-    noise_measurement: float = 0.05**2
-    """Kalman filter: temperature measurement variance. [K2]"""
-    noise_disturbance: float = 0.05**2
-    """Kalman filter: variance per period of the integrated output disturbance. [K2]"""
-    noise_state: float = 1e-6
-    """Kalman filter: model-state noise variance per period. [-]"""
-    allow_unstable: bool = False
-    """Accept a temperature model with a pole on or outside the unit circle (refused by
-    default)."""
-
-    def __post_init__(self):
-        if not isinstance(self.allow_unstable, bool):
-            raise ConfigError(
-                f"mpc-economic.allow_unstable must be true or false, got {self.allow_unstable!r}"
-            )
-        check_positive("mpc-economic.sample_time", self.sample_time)
-        if not self.blocks or not all(isinstance(b, int) and b >= 1 for b in self.blocks):
-            raise ConfigError("mpc-economic.blocks must be positive integers")
-        if not (
-            isinstance(self.binary_blocks, int) and 1 <= self.binary_blocks <= len(self.blocks)
-        ):
-            raise ConfigError(
-                f"mpc-economic.binary_blocks must be between 1 and {len(self.blocks)}"
-            )
-        for name in ("margin", "discomfort_price", "discomfort_price_quadratic", "weight_rate"):
-            check_positive(f"mpc-economic.{name}", getattr(self, name), allow_zero=True)
-        if self.discomfort_price == 0 and self.discomfort_price_quadratic == 0:
-            raise ConfigError("mpc-economic needs a positive discomfort price")
-        if self.command_min is not None and not 0.0 < self.command_min < 1.0:
-            raise ConfigError("mpc-economic.command_min must lie in (0, 1)")
-        if 2 * self.margin >= self.band.upper - self.band.lower:
-            raise ConfigError("mpc-economic.margin leaves no room inside the band")
-
-    @property
-    def horizon(self) -> int:
-        """Prediction horizon [samples]."""
-        return int(sum(self.blocks))
 
 
 @dataclass(frozen=True)

@@ -1,17 +1,26 @@
-"""The built-in controllers, registered by id (importing this module registers them)."""
+"""
+The built-in controllers, registered by id (importing this module registers them).
+
+The registry imports it on its first question (:func:`hvaclab.control.registered`, ...). It
+imports no numpy: the MPCs' modules (numpy, DAQP, numba kernels) are imported when an MPC is
+built, so that ``hvaclab simulate --list`` and a benchmark's settings check stay quick.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.control.base import Controller
 from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI, GradientShutdown, OnOff
-from hvaclab.control.economic import EconomicSettings, make_economic
-from hvaclab.control.mpc import MPC, MpcSettings
 from hvaclab.control.registry import ControllerSpec, register
-from hvaclab.model.statespace import StateSpaceModel
+from hvaclab.control.settings import EconomicSettings, MpcSettings
+
+if TYPE_CHECKING:
+    from hvaclab.control.economic import EconomicModels
+    from hvaclab.control.mpc import MPC
+    from hvaclab.model.statespace import StateSpaceModel
 
 
 def _pi_variable(
@@ -47,6 +56,8 @@ _MPC_SETTINGS = (*(f.name for f in dataclasses.fields(MpcSettings)), "command_mi
 
 
 def _mpc(model: StateSpaceModel, command_min: float | None = None, **settings: Any) -> MPC:
+    from hvaclab.control.mpc import MPC  # numpy, DAQP and numba: imported when built
+
     if command_min is not None:
         settings.setdefault("mv_min", command_min)
     return MPC(model, MpcSettings(**settings))
@@ -57,6 +68,12 @@ def _mpc_gradient(
 ) -> Controller:
     band = settings.get("band")
     return GradientShutdown(_mpc(model, command_min, **settings), delta=delta, band=band)
+
+
+def _economic(models: EconomicModels, **settings: Any) -> Controller:
+    from hvaclab.control.economic import make_economic  # numpy, DAQP, numba: when built
+
+    return make_economic(models, **settings)
 
 
 def _settings_check(cls: type) -> Any:
@@ -140,7 +157,7 @@ register(
 register(
     ControllerSpec(
         "mpc-economic",
-        make_economic,
+        _economic,
         design="economic_models",
         forecast=True,
         cost=2.0,

@@ -51,18 +51,17 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import daqp
 import numpy as np
 
-from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller
+from hvaclab.control.base import Controller
 from hvaclab.control.estimator import AVAILABLE as COMPILED
 from hvaclab.control.estimator import OutputDisturbanceKalman, njit
+from hvaclab.control.settings import MpcSettings
 from hvaclab.errors import ConfigError, ModelFileError
 from hvaclab.model.statespace import StateSpaceModel
-from hvaclab.ranges import check_positive
 
 #: Stand-in for an infinite bound in the QP. [-]
 _INF = 1e30
@@ -116,78 +115,6 @@ def _qp_data(
 
 #: The compiled QP data (typed alias of the numba dispatcher).
 qp_data: Callable[..., float] = _qp_data
-
-
-@dataclass(frozen=True)
-class MpcSettings:
-    """Settings of the MPC; the defaults are the study's Table 3."""
-
-    sample_time: float = 600.0
-    """Control period; must equal the model's sample time. [s]"""
-    prediction_horizon: int = 5
-    """Prediction horizon p. [samples]"""
-    control_horizon: int = 1
-    """Control horizon m (free moves; the last is held to the end of the horizon). [samples]"""
-    weight_output: float = 0.7
-    """Weight on the indoor-temperature tracking error (enters squared). [1/K]"""
-    weight_mv: float = 10.0
-    """Weight on the command's distance to ``mv_target`` (enters squared). [-]"""
-    weight_mv_rate: float = 0.15
-    """Weight on command changes (enters squared). [-]"""
-    mv_min: float | None = None
-    """Lower command limit (hard): the unit's smallest running command; None: the model's
-    (:attr:`~hvaclab.model.StateSpaceModel.input_min`, which the design stage records). [-]"""
-    mv_max: float = 1.0
-    """Upper command limit (hard). [-]"""
-    mv_target: float = 0.0
-    """Command the MV term pulls toward (MATLAB's nominal value, 0 here). [-]"""
-    output_scale: float = 1.0
-    """Scale factor of the indoor temperature. [K]"""
-    mv_scale: float = 1.0
-    """Scale factor of the command. [-]"""
-    setpoint: float = 26.0
-    """Reference of the indoor temperature over the horizon. [°C]"""
-    band: ComfortBand | None = field(default_factory=default_band)
-    """Soft bounds on the indoor temperature (None: unbounded, MATLAB's default). hvaclab's
-    default is the comfort band: an MPC should know where comfort ends."""
-    slack_weight: float = 1e5
-    """Weight of the squared slack of the soft output bounds (absolute, as MATLAB's). [-]"""
-    noise_measurement: float = 0.05**2
-    """Variance of the temperature measurement noise (Kalman filter). [K2]"""
-    noise_disturbance: float = 0.05**2
-    """Variance per period of the integrated output disturbance (Kalman filter). [K2]"""
-    noise_state: float = 1e-6
-    """Variance per period of the model states' process noise (Kalman filter). [-]"""
-    allow_unstable: bool = False
-    """Accept a prediction model with a pole on or outside the unit circle (refused by default:
-    every output the MPC predicts is a stable physical quantity)."""
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.allow_unstable, bool):
-            raise ConfigError(
-                f"mpc.allow_unstable must be true or false, got {self.allow_unstable!r}"
-            )
-        check_positive("sample_time", self.sample_time)
-        for name in ("prediction_horizon", "control_horizon"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"mpc.{name} must be a positive integer, got {value!r}")
-        if self.control_horizon > self.prediction_horizon:
-            raise ConfigError(
-                f"mpc.control_horizon ({self.control_horizon}) exceeds the prediction horizon "
-                f"({self.prediction_horizon})"
-            )
-        for name in ("weight_output", "weight_mv", "weight_mv_rate"):
-            check_positive(f"mpc.{name}", getattr(self, name), allow_zero=True)
-        for name in ("output_scale", "mv_scale", "slack_weight", "noise_measurement",
-                     "noise_disturbance"):  # fmt: skip
-            check_positive(f"mpc.{name}", getattr(self, name))
-        check_positive("mpc.noise_state", self.noise_state, allow_zero=True)
-        low = 0.0 if self.mv_min is None else self.mv_min
-        if not 0.0 <= low < self.mv_max <= 1.0:
-            raise ConfigError(f"mpc MV limits {self.mv_min}..{self.mv_max} must lie in [0, 1]")
-        if self.weight_output == 0.0 and self.weight_mv == 0.0 and self.weight_mv_rate == 0.0:
-            raise ConfigError("mpc weights are all zero: the problem has no objective")
 
 
 class DaqpWorkspace:
