@@ -8,7 +8,7 @@ weather::
     import hvaclab
 
     scenario = hvaclab.Scenario(weather=hvaclab.load_weather("tirana-2023-07"))
-    result = hvaclab.run_benchmark(scenario)        # identification, seven controllers, KPIs
+    result = hvaclab.run_benchmark(scenario)        # identification, every controller, KPIs
     print(result.kpi_frame()[["energy_elec", "discomfort"]])
     print(result.recommend())                       # "mpc-economic"
 

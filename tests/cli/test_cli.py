@@ -151,6 +151,8 @@ def test_help_and_the_list_load_no_command_s_libraries(args, shows):
     assert done.returncode == 0, done.stderr
     assert shows in done.stdout
     assert done.stdout.strip().splitlines()[-1] == "[]"
+    # No count of controllers that a plugin would make wrong ("all seven").
+    assert "seven" not in done.stdout
 
 
 def test_every_command_shares_the_one_exit_contract():

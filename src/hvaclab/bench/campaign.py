@@ -17,7 +17,7 @@ file gives them as axes expanded to their product (``[axes]``), as explicit case
     weather = ["tirana-2023-07"]          # names, files, or {file = "x.epw", start = "07-15"}
     house = ["default"]                   # presets (HOUSE_PRESETS, [houses.NAME]) or tables
     unit_scale = [1.0]                    # see scaled_heat_pump
-    controllers = [...]                   # default: the seven of hvaclab benchmark
+    controllers = [...]                   # default: every registered one (as benchmark)
     forecast_rmse = [0.0]                 # [K]; 0 is the perfect forecast
     seeds = [0]
 

@@ -36,7 +36,11 @@ def benchmark(
         typer.Option(help="TOML with [house], [heat_pump], [comfort], [controllers.ID]."),
     ] = None,
     controllers: Annotated[
-        str | None, typer.Option(help="Comma-separated controller ids (default: all seven).")
+        str | None,
+        typer.Option(
+            help="Comma-separated controller ids (default: every registered one, "
+            "hvaclab simulate --list)."
+        ),
     ] = None,
     forecast: Annotated[
         str, typer.Option(help="perfect, persistence or noisy:RMSE (K).")
