@@ -92,7 +92,7 @@ def test_a_long_benchmark_writes_its_months_and_parquet(tmp_path):
 @pytest.mark.parametrize(
     ("extra", "needle"),
     [
-        (["--days", "400"], "not in the data"),  # longer than the year
+        (["--days", "400"], "not in the data, which cover 2023-01-01 00:00 to 2024-01-01"),
         (["--start", "13-01", "--days", "10"], "13-01"),
         (["--days", "10", "--resample", "7s"], "multiple of the plant step"),
         (["--days", "10", "--resample", "soon"], "not a duration"),
@@ -108,6 +108,38 @@ def test_bad_season_options_are_one_error_line(extra, needle, tmp_path, capsys):
     assert status == EXIT_BAD_INPUT
     assert len(err) == 1 and err[0].startswith("error:") and needle in err[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["benchmark", "simulate"])
+def test_a_period_longer_than_an_epw_year_is_exit_2_with_the_files_range(
+    command, shared_weather_dir, tmp_path, capsys
+):
+    epw = str(shared_weather_dir / "chicago.epw")
+    out = tmp_path / "bad"
+    extra = ["--days", "400"] if command == "benchmark" else ["--hours", "9600", "--speed", "0.5"]
+    status = main([command, "--weather", epw, "--start", "06-01", *extra, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == EXIT_BAD_INPUT and len(err) == 1, err
+    assert "a period of 400 days is longer than the data, which cover 2023-01-01 01:00 to " \
+           "2024-01-01 00:00 (UTC-06:00), one year of hourly data" in err[0]  # fmt: skip
+    assert "--repeat-weather" in err[0]
+    assert not out.exists()
+
+
+def test_a_repeated_year_is_said(capsys):
+    from hvaclab.cli.common import repeated_year_warning
+    from hvaclab.weather import Weather
+
+    index = pd.date_range("2023-01-01 01:00", periods=8760, freq="h", tz="UTC")
+    frame = pd.DataFrame({"temp_out": 20.0, "hum_ratio_out": 0.01, "ghi": 0.0, "dni": 0.0,
+                          "dhi": 0.0, "pressure": 101325.0}, index=index)  # fmt: skip
+    year = Weather(frame, "year", 41.0, 19.0, 100.0, "test")
+    repeated_year_warning(year, year.select("06-01", 24 * 365.0))
+    assert capsys.readouterr().err == ""  # a year crossing its end is not a repeat
+    repeated_year_warning(year, year.select("06-01", 24 * 400.0, repeat=True))
+    assert capsys.readouterr().err == (
+        "warning: the 400-day period repeats the year of year (--repeat-weather)\n"
+    )
 
 
 def test_the_season_example_campaign_is_a_season_per_controller():

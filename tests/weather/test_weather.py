@@ -219,6 +219,45 @@ def test_select_outside_a_partial_period_names_the_covered_dates(tirana):
     assert len(tirana.select("07-16", 24).data) == 97
 
 
+@pytest.fixture(scope="module")
+def typical_year() -> Weather:
+    """A full typical year of hourly data (8760 rows, as an EPW file has): periodic."""
+    hours = np.arange(8760)
+    temps = 15.0 + 10.0 * np.sin(2 * np.pi * hours / 8760.0) + 5.0 * np.sin(2 * np.pi * hours / 24)
+    return _weather(_hourly_frame(temps, start="2023-01-01 01:00"))
+
+
+@pytest.mark.parametrize("days", [366, 400, 800])
+def test_a_period_longer_than_the_year_is_an_error_naming_the_files_range(typical_year, days):
+    # The year is not a longer record: repeating it has to be asked for, and the message
+    # gives the file's own range (one year), not the wrap-around's two.
+    with pytest.raises(WeatherError) as info:
+        typical_year.select("06-01", days * 24.0)
+    message = str(info.value)
+    assert f"a period of {days} days is longer than the data" in message
+    assert "2023-01-01 01:00 to 2024-01-01 00:00 (UTC), one year of hourly data" in message
+    assert "2024-12-31" not in message and "2025" not in message
+    assert "repeat" in message
+
+
+def test_a_year_repeats_when_asked(typical_year):
+    period = typical_year.select("06-01", 400 * 24.0, repeat=True)
+    assert period.duration == pytest.approx(400 * 86400.0)
+    values = period.data["temp_out"].to_numpy()
+    np.testing.assert_array_equal(values[:-8760], values[8760:])  # the same year again
+    # A year (or less) that crosses the year end still wraps without being asked.
+    assert typical_year.select("06-01", 365 * 24.0).duration == pytest.approx(365 * 86400.0)
+    with pytest.raises(ConfigError, match="only a full year of hourly data"):
+        tirana_2023_07().select("07-15", 24.0, repeat=True)
+
+
+def test_a_period_outside_a_year_names_its_real_range(typical_year):
+    # Outside even the wrap-around: the range stated is still the file's one year.
+    short = _weather(_hourly_frame(np.full(100, 20.0), start="2023-03-01 00:00"))
+    with pytest.raises(WeatherError, match=r"2023-03-01 00:00 to 2023-03-05 03:00 \(UTC\), 99 h"):
+        short.select("03-02", 96.0)
+
+
 @pytest.mark.parametrize("start", ["13-40", "july", "02-30", ""])
 def test_select_rejects_a_bad_month_day(tirana, start):
     with pytest.raises(ConfigError, match=r"tirana-2023-07.*MM-DD") as info:

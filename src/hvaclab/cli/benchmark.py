@@ -19,6 +19,7 @@ from hvaclab.cli.common import (
     model_design,
     open_output,
     out_path,
+    repeated_year_warning,
     started,
 )
 from hvaclab.errors import ConfigError
@@ -103,6 +104,12 @@ def benchmark(
             "longer than 7 days, csv otherwise)."
         ),
     ] = None,
+    repeat_weather: Annotated[
+        bool,
+        typer.Option(
+            help="Let a period longer than the weather's year repeat it (without it, an error)."
+        ),
+    ] = False,
 ):
     """The study's comparison in one command: identify, run every controller, report.
 
@@ -138,7 +145,7 @@ def benchmark(
 
     hours = season.season_hours(days, hours)
     source = load_weather(weather)
-    wx = source.select(start, 48.0 if hours is None else hours)
+    wx = source.select(start, 48.0 if hours is None else hours, repeat=repeat_weather)
     long_run = season.is_long(wx.duration / 3600.0)
     step = _seconds(resample, "--resample") if resample is not None else None
     if step is None and long_run:
@@ -166,6 +173,7 @@ def benchmark(
         loaded = model_design(model, users[0])
         given[loaded.name] = loaded
     output = open_output(out_dir, "benchmark")  # a folder that cannot be written: an error now
+    repeated_year_warning(source, wx)
 
     with contextlib.closing(output), Background(initializer=start_figure_worker) as pool:
         # Figures and time series are drawn and written by forked workers as their data

@@ -194,6 +194,24 @@ def model_design(path: Path, controller_id: str):
     return model_file_design(path, controller_id)
 
 
+def repeated_year_warning(source, period) -> None:
+    """Say so when a period repeats its weather's year (``--repeat-weather``).
+
+    Parameters
+    ----------
+    source : hvaclab.weather.Weather
+        The weather file's data.
+    period : hvaclab.weather.Weather
+        The period cut from it.
+    """
+    if source.is_full_year and period.duration > len(source.data) * source.spacing:
+        print(
+            f"warning: the {period.duration / 86400:g}-day period repeats the year of "
+            f"{source.name} (--repeat-weather)",
+            file=sys.stderr,
+        )
+
+
 def need_pymodbus(command: str) -> None:
     """A missing extra is bad input: one ``error:`` line naming what to install.
 

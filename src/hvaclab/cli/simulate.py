@@ -9,7 +9,16 @@ from typing import Annotated
 
 import typer
 
-from hvaclab.cli.common import RUN, log, make_console, model_design, open_output, out_path, started
+from hvaclab.cli.common import (
+    RUN,
+    log,
+    make_console,
+    model_design,
+    open_output,
+    out_path,
+    repeated_year_warning,
+    started,
+)
 
 
 def simulate(
@@ -61,6 +70,12 @@ def simulate(
             "benchmark's numbers; 0 for none)."
         ),
     ] = None,
+    repeat_weather: Annotated[
+        bool,
+        typer.Option(
+            help="Let a period longer than the weather's year repeat it (without it, an error)."
+        ),
+    ] = False,
     list_controllers: Annotated[
         bool,
         typer.Option(
@@ -102,7 +117,7 @@ def simulate(
         check_command(speed)
     profile = io.read_command_profile(speed_profile) if speed_profile is not None else None
     source = load_weather(weather)
-    wx = source.select(start, 48.0 if hours is None else hours)
+    wx = source.select(start, 48.0 if hours is None else hours, repeat=repeat_weather)
     check_step(dt, wx.duration)
     band = comfort_definition(comfort) if comfort is not None else default_band()
     if model is not None and controller is None:
@@ -118,6 +133,7 @@ def simulate(
     )  # fmt: skip
     _ = scenario.warmup_weather  # the warm-up's weather, checked before any work
     output = open_output(out_dir, "simulate")
+    repeated_year_warning(source, wx)
     hours_run = wx.duration / SECONDS_PER_HOUR
     doing = (
         f"simulate: {controller}, {hours_run:g} h after a {warmup:g} h warm-up"

@@ -22,7 +22,7 @@ import pandas as pd
 
 from hvaclab.errors import ConfigError, WeatherError
 from hvaclab.ranges import WARMUP_MAX_HOURS, is_number
-from hvaclab.units import SECONDS_PER_HOUR
+from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
 
 #: Columns of :attr:`Weather.data`, each with the unit fixed by the glossary.
 COLUMNS = ("temp_out", "hum_ratio_out", "ghi", "dni", "dhi", "pressure")
@@ -189,7 +189,9 @@ class Weather:
         offsets = pd.to_timedelta(np.atleast_1d(np.asarray(seconds, dtype=float)), unit="s")
         return pd.DatetimeIndex(self.start + offsets)
 
-    def select(self, start: str | None = None, hours: float | None = None) -> Weather:
+    def select(
+        self, start: str | None = None, hours: float | None = None, *, repeat: bool = False
+    ) -> Weather:
         """
         A period of this weather.
 
@@ -200,6 +202,10 @@ class Weather:
             the first stamp.
         hours : float, optional
             Length of the period. Default: to the last stamp. [h]
+        repeat : bool, default False
+            Let a period longer than a full typical year repeat the year (``hvaclab benchmark
+            --repeat-weather``). Without it such a period is an error: the same year twice
+            is not a longer record.
 
         Returns
         -------
@@ -210,29 +216,68 @@ class Weather:
         Raises
         ------
         ConfigError
-            If `start` is not a calendar date ``MM-DD`` or `hours` is not a positive number.
+            If `start` is not a calendar date ``MM-DD`` or `hours` is not a positive number,
+            or `repeat` is asked of data that are not a full year.
         WeatherError
-            If the period lies outside the data (the message says which dates they cover).
+            If the period lies outside the data, or is longer than a full year without
+            `repeat` (the message gives the dates the data cover).
 
         Notes
         -----
-        A full typical year (8760 hourly rows) is treated as periodic: a period that crosses
-        the year end continues with the file's January, stamped consecutively (so
-        ``select("12-31", 48)`` ends on 2 January of the next year).
+        A full typical year (8760 hourly rows) is treated as periodic: a period of at most a
+        year that crosses the year end continues with the file's January, stamped
+        consecutively (so ``select("12-31", 48)`` ends on 2 January of the next year).
         """
         if start is None and hours is None:
             return self
-        frame = _periodic_frame(self.data, self.spacing) if self.is_full_year else self.data
+        length = None if hours is None else _hours(hours, self)
+        year = self.is_full_year
+        if repeat and not year:
+            raise ConfigError(
+                f"{self.name}: only a full year of hourly data ({FULL_YEAR_ROWS} rows) can "
+                f"repeat; the data cover {self.coverage()}"
+            )
+        years = 1  # copies of the year after the first: the wrap-around across its end
+        if year and length is not None and length > self._year_seconds / SECONDS_PER_HOUR:
+            if not repeat:
+                raise WeatherError(
+                    f"{self.name}: a period of {length / 24:g} days is longer than the data, "
+                    f"which cover {self.coverage()}; repeating the year has to be asked for "
+                    "(hvaclab: --repeat-weather; Python: select(..., repeat=True))"
+                )
+            years = math.ceil(length * SECONDS_PER_HOUR / self._year_seconds)
+        frame = _periodic_frame(self.data, self.spacing, years) if year else self.data
         t0 = self.start if start is None else self._midnight(start, frame.index[0])
-        t1 = self.data.index[-1] if hours is None else t0 + pd.Timedelta(hours=_hours(hours, self))
+        t1 = self.data.index[-1] if length is None else t0 + pd.Timedelta(hours=length)
         i0 = frame.index.searchsorted(t0)
         i1 = frame.index.searchsorted(t1)
         if t0 < frame.index[0] or i1 >= len(frame) or frame.index[i0] != t0:
             raise WeatherError(
-                f"{self.name}: period {t0} to {t1} is not in the data, which cover "
-                f"{frame.index[0]} to {frame.index[-1]} every {self.spacing:g} s"
+                f"{self.name}: period {t0:%Y-%m-%d %H:%M} to {t1:%Y-%m-%d %H:%M} is not in "
+                f"the data, which cover {self.coverage()}"
             )
         return dataclasses.replace(self, data=frame.iloc[i0 : i1 + 1].copy())
+
+    @property
+    def _year_seconds(self) -> float:
+        """The time a full typical year spans when it repeats: its rows times its spacing [s]."""
+        return len(self.data) * self.spacing
+
+    def coverage(self) -> str:
+        """
+        The dates the data cover, as error messages give them.
+
+        For example ``"2023-01-01 01:00 to 2024-01-01 00:00 (UTC-06:00), one year of hourly
+        data (a typical year: a period of up to 365 days may cross its end)"``.
+        """
+        first, last = self.data.index[0], self.data.index[-1]
+        zone = first.tzname() or str(first.tz)
+        text = f"{first:%Y-%m-%d %H:%M} to {last:%Y-%m-%d %H:%M} ({zone})"
+        if self.is_full_year:
+            days = self._year_seconds / SECONDS_PER_DAY
+            return (f"{text}, one year of hourly data (a typical year: a period of up to "
+                    f"{days:g} days may cross its end)")  # fmt: skip
+        return f"{text}, {self.duration / SECONDS_PER_HOUR:g} h every {self.spacing:g} s"
 
     def _midnight(self, month_day: str, earliest: pd.Timestamp) -> pd.Timestamp:
         """00:00 local time of `month_day` in the first year at or after `earliest`'s year."""
@@ -271,13 +316,15 @@ def _hours(hours: float, weather: Weather) -> float:
     return value
 
 
-def _periodic_frame(data: pd.DataFrame, spacing: float) -> pd.DataFrame:
-    """A full year, preceded by its last row and followed by itself, shifted by one period."""
+def _periodic_frame(data: pd.DataFrame, spacing: float, years: int = 1) -> pd.DataFrame:
+    """A full year, preceded by its last row and followed by ``years`` copies of itself.
+
+    Each copy is shifted by one more period.
+    """
     period = pd.Timedelta(seconds=len(data) * spacing)
     last = data.iloc[[-1]]
-    return pd.concat(
-        [last.set_axis(last.index - period), data, data.set_axis(data.index + period)]
-    )
+    copies = [data.set_axis(data.index + k * period) for k in range(1, years + 1)]
+    return pd.concat([last.set_axis(last.index - period), data, *copies])
 
 
 def _seconds_since(index: pd.DatetimeIndex, origin: pd.Timestamp) -> np.ndarray:

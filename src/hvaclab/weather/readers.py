@@ -390,7 +390,11 @@ READERS = {".epw": read_epw, ".csv": read_csv}
 
 
 def load_weather(
-    spec: str | os.PathLike, *, start: str | None = None, hours: float | None = None
+    spec: str | os.PathLike,
+    *,
+    start: str | None = None,
+    hours: float | None = None,
+    repeat: bool = False,
 ) -> Weather:
     """
     Weather from a bundled name or a file, optionally cut to a period.
@@ -404,6 +408,8 @@ def load_weather(
         First day ``"MM-DD"`` of the period (00:00 local time); see :meth:`Weather.select`.
     hours : float, optional
         Length of the period. [h]
+    repeat : bool, default False
+        Let a period longer than a full year repeat it (:meth:`Weather.select`).
 
     Returns
     -------
@@ -427,4 +433,4 @@ def load_weather(
                 f"({', '.join(bundled_names())}) or a file ending in {' or '.join(READERS)}"
             )
         weather = reader(spec)
-    return weather.select(start, hours)
+    return weather.select(start, hours, repeat=repeat)
