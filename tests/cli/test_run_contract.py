@@ -416,19 +416,27 @@ def test_short_cycling_warns_above_the_documented_rate():
     assert short_cycling(limit + 1, 48.0) is None  # a rate per day, not a count
 
 
-def test_library_warnings_stay_out_of_normal_output(capsys):
+def test_library_warnings_stay_out_of_normal_output(capsys, tmp_path):
+    import hvaclab.cli.run
     from hvaclab.cli.common import _quiet_libraries
 
+    # The README's set-up: a clone named hvaclab with its .venv inside, so every library's
+    # path has a folder named hvaclab; the filter goes by the package's own folder.
+    venv = tmp_path / "hvaclab" / ".venv" / "lib" / "python3.11" / "site-packages"
+    library = venv / "distributed" / "node.py"
+    library.parent.mkdir(parents=True)
+    library.write_text("")
     with _quiet_libraries():
         warnings.warn_explicit(
             "Port 8787 is already in use", UserWarning, "/x/distributed/node.py", 1
         )
+        warnings.warn_explicit("a library inside the clone", UserWarning, str(library), 1)
         warnings.warn_explicit(
-            "a warning of hvaclab's own", UserWarning, "/x/hvaclab/cli/run.py", 1
+            "a warning of hvaclab's own", UserWarning, hvaclab.cli.run.__file__, 1
         )
     err = capsys.readouterr().err
-    assert "8787" not in err
-    assert "warning: a warning of hvaclab's own" in err
+    assert "8787" not in err and "inside the clone" not in err
+    assert err == "warning: a warning of hvaclab's own\n"
 
 
 # --- 130: a real SIGINT, every command ---------------------------------------------------

@@ -231,9 +231,36 @@ def need_pymodbus(command: str) -> None:
         raise ConfigError(f"hvaclab {command} needs pymodbus: pip install 'hvaclab[hardware]'")
 
 
+#: The folder of the hvaclab package: a warning issued by a module in it is hvaclab's own.
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def _own_warning(filename: str) -> bool:
+    """
+    Whether a warning was issued by one of hvaclab's modules (not a library's).
+
+    Decided by the module's file lying in the hvaclab package's folder, not by a folder named
+    ``hvaclab`` on its path: a clone named ``hvaclab`` with its ``.venv`` inside holds every
+    library under such a folder.
+
+    Parameters
+    ----------
+    filename : str
+        The file :func:`warnings.showwarning` names.
+
+    Returns
+    -------
+    bool
+    """
+    try:
+        return Path(str(filename)).resolve().is_relative_to(_PACKAGE)
+    except (OSError, ValueError):  # not a path (e.g. "<string>")
+        return False
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Print hvaclab's warnings as ``warning: ...`` lines, log libraries' (``--verbose``)."""
-    if "hvaclab" in Path(str(filename)).parts:
+    if _own_warning(filename):
         print(f"warning: {message}", file=sys.stderr)
         return
     text = warnings.formatwarning(message, category, filename, lineno, line).strip()
