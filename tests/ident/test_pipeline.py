@@ -88,9 +88,28 @@ def test_state_space_reproduces_the_arx_models_on_the_data(study):
         np.testing.assert_allclose(y_ss[:, j], y_arx, rtol=0, atol=1e-8 * scale)
 
 
-def test_identify_command_writes_orders_model_and_figures(tmp_path):
+def _printed_rows(out: str) -> dict[str, str]:
+    """The printed table's rows by structure label."""
+    rows = {}
+    for line in out.splitlines():
+        cells = [c.strip() for c in line.strip("│┃ ").split("│")]
+        if cells and cells[0].startswith("(") and cells[0].endswith(")"):
+            rows[cells[0]] = line
+    return rows
+
+
+def test_identify_command_writes_orders_model_and_figures(tmp_path, capsys):
     assert main(["identify", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
     model = json.loads((tmp_path / "model.json").read_text())
+    # The chosen structure is always in the printed table, marked, with the criteria's
+    # minima, even when it is not among the best by mean FIT (the step's chosen one is not).
+    rows, meta = _printed_rows(printed), model["meta"]
+    assert "chosen" in rows[meta["structure"]]
+    assert "FPE minimum" in rows[meta["fpe_min"]]
+    assert "nAIC minimum" in rows[meta["naic_min"]]
+    assert "identified on the bundled 48 h alone" in printed and "--warmup 24" in printed
+    assert meta["warmup"] == {"hours": 0.0, "weather": "none"}
     for key in ("sample_time", "orders", "fit_test_pct", "A", "B", "E", "C", "D"):
         assert key in model
     assert model["sample_time"] == 600.0
@@ -103,10 +122,30 @@ def test_identify_command_writes_orders_model_and_figures(tmp_path):
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000
 
 
+@pytest.mark.xdist_group("default_benchmark")  # its readers on one worker: it runs once
+def test_identify_with_the_benchmarks_warmup_chooses_as_the_benchmark(
+    default_benchmark, tmp_path, capsys
+):
+    # The benchmark identifies on its plant (the 24 h warm-up and the 48 h); hvaclab identify
+    # --warmup 24 runs on the same plant and chooses the same structure, and each output names
+    # the difference with the other's default.
+    assert main(["identify", "--warmup", "24", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    meta = json.loads((tmp_path / "model.json").read_text())["meta"]
+    bench = default_benchmark.identification
+    assert meta["structure"] == bench.selected.label
+    assert meta["designed_on"]["hash"] == default_benchmark.plant["hash"]
+    assert "the plant hvaclab benchmark identifies on" in printed
+    note = default_benchmark.identification_note()
+    assert f"ARX{bench.selected.label} on the plant's 72 h" in note
+    assert "hvaclab identify runs on the bundled 48 h alone (--warmup 24: this one)" in note
+
+
 @pytest.mark.parametrize(
     "args",
     [["--signal", "chirp"], ["--train-fraction", "1.5"], ["--sample-time", "0"],
-     ["--sample-time", "605"], ["--estimator", "pem"]],
+     ["--sample-time", "605"], ["--estimator", "pem"], ["--warmup", "-1"],
+     ["--warmup", "2.5"]],
 )  # fmt: skip
 def test_identify_bad_options_are_one_error_line(args, tmp_path, capsys):
     status = main(["identify", *args, "--out", str(tmp_path / "o")])

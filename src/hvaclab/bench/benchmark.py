@@ -100,6 +100,38 @@ class BenchmarkResult:
         """The period (the scenario's weather)."""
         return self.scenario.weather
 
+    def identification_note(self) -> str:
+        """
+        The study's identification in one line: its structure and the data it ran on.
+
+        Beside what ``hvaclab identify`` runs on, since the two differ: the benchmark
+        identifies on its plant, warm-up included.
+
+        Returns
+        -------
+        str
+            E.g. ``"identification (step excitation): ARX(1,4,1) on the plant's 72 h, the 24 h
+            warm-up and the 48 h period; hvaclab identify runs on the bundled 48 h alone
+            (--warmup 24: this one)"``.
+        """
+        ident = self.identification
+        period = self.weather.duration / SECONDS_PER_HOUR
+        text = (
+            f"identification ({ident.signal} excitation): ARX{ident.selected.label} on the "
+            f"plant's {period + self.warmup_hours:g} h"
+        )
+        if self.warmup_hours:
+            text += f", the {self.warmup_hours:g} h warm-up and the {period:g} h period"
+        scenario = self.scenario
+        default = Scenario(warmup_hours=scenario.warmup_hours)
+        if scenario.plant_fingerprint() == default.plant_fingerprint() and self.warmup_hours:
+            # hvaclab identify's plant: the bundled 48 h, with --warmup before it.
+            text += (
+                f"; hvaclab identify runs on the bundled 48 h alone (--warmup "
+                f"{self.warmup_hours:g}: this one)"
+            )
+        return text
+
     @property
     def band(self) -> ComfortBand:
         """The comfort band of the KPIs."""

@@ -313,6 +313,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     )
     if designed:
         console.print(Text(f"models: {designed}"))
+    console.print(Text(result.identification_note()))
     from hvaclab.bench.kpis import short_cycling
 
     hours = result.weather.duration / 3600.0

@@ -30,6 +30,13 @@ def identify(
             "the same commands (docs/hardware.md); --signal and --seed do not apply."
         ),
     ] = None,
+    warmup: Annotated[
+        float,
+        typer.Option(
+            help="Hours of warm-up before the bundled 48 h, in the excitation run (default 0: "
+            "the study's 48 h; 24 is the plant hvaclab benchmark identifies on)."
+        ),
+    ] = 0.0,
 ):
     """The identification study: excitation run, ARX order search, chosen model.
 
@@ -37,23 +44,22 @@ def identify(
     structures like the study's Table 2. With --data LOG: orders.csv, model.json, samples.csv
     and mismatch.json (the unit's model against the virtual plant's).
     """
-    from rich.table import Table
     from rich.text import Text
 
     from hvaclab import __version__, io, progress
     from hvaclab.design import identification, plant_fingerprint
     from hvaclab.errors import ConfigError
-    from hvaclab.ident import summary_table
     from hvaclab.ident.excitation import SIGNALS
     from hvaclab.ident.search import ESTIMATORS
     from hvaclab.model.files import save_model
-    from hvaclab.plant.plant import Plant
+    from hvaclab.ranges import check_warmup
     from hvaclab.report.figures import (
         plot_identification_data,
         plot_order_criteria,
         plot_predictions,
         save_figure,
     )
+    from hvaclab.sim.scenario import Scenario
 
     out_dir = out_path(out, "identify")
     if signal not in SIGNALS:
@@ -66,6 +72,9 @@ def identify(
         raise ConfigError(
             f"unknown --estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}"
         )
+    check_warmup(warmup, 10.0)
+    if warmup and data is not None:
+        raise ConfigError("--warmup applies to the virtual plant's run, not to --data")
     output = open_output(out_dir, "identify")
     if data is not None:
         from hvaclab.hardware.identify import write_log_identification
@@ -83,7 +92,8 @@ def identify(
     doing = f"identify: {signal} excitation, {estimator} order search, figures"
     with contextlib.closing(output), progress.task(doing):
         t0 = time.perf_counter()
-        plant = Plant()
+        scenario = Scenario(warmup_hours=warmup)
+        plant = scenario.plant()  # the benchmark's plant with --warmup 24
         log.info("identify: %s excitation run started", signal)
         result = identification(
             plant, signal, sample_time, seed=seed, train_fraction=train_fraction,
@@ -94,7 +104,8 @@ def identify(
         io.write_frame_csv(stage / "orders.csv", result.table.set_index("output"))
         meta = {**result.meta(), "designed_on": plant_fingerprint(plant),
                 "command_line": RUN["command_line"], "hvaclab_version": __version__,
-                "seed": seed, "compute_time_s": compute}  # fmt: skip
+                "seed": seed, "compute_time_s": compute,
+                "warmup": {"hours": warmup, "weather": scenario.warmup_weather}}  # fmt: skip
         save_model(stage / "model.json", result.system, arx=result.models, meta=meta)
         data, predictions = result.data, result.predictions()
         for name, axes in (
@@ -111,23 +122,8 @@ def identify(
         output.commit()
     wall = time.perf_counter() - started()
 
-    best = summary_table(result.table).head(6)
-    table = Table(
-        title=Text(f"hvaclab identify: {signal} excitation, {estimator}, Ts = {sample_time:g} s")
-    )
-    for name in ("structure", "FPE (multi)", "nAIC (multi)", "mean FIT [%]", "stable"):
-        table.add_column(Text(name), justify="right")
-    for _, row in best.iterrows():
-        cells = (
-            str(row["structure"]),
-            f"{row['fpe_multi']:.4g}",
-            f"{row['naic_multi']:.2f}",
-            f"{row['fit_sim_test']:.2f}",
-            "yes" if row["stable"] else "no",
-        )
-        table.add_row(*(Text(v) for v in cells))
     console = make_console()
-    console.print(table)
+    console.print(_table(result, signal, estimator, sample_time))
     fits = ", ".join(f"{k} {v:.1f} %" for k, v in result.fit_test_pct.items())
     poles = ", ".join(f"{k} {v:.4f}" for k, v in result.pole_max().items())
     console.print(
@@ -137,9 +133,61 @@ def identify(
             f"structures are never chosen); test FIT: {fits}; largest pole modulus: {poles}"
         )
     )
+    console.print(Text(_data_note(warmup, plant)))
     console.print(
         Text(
             f"wrote {out_dir}/orders.csv, model.json, figures in {wall:.1f} s (identification "
             f"{compute:.1f} s)"
         )
+    )
+
+
+#: Structures of the printed table (the study's Table 2 shows the best few).
+TABLE_ROWS = 6
+
+
+def _table(result, signal: str, estimator: str, sample_time: float):
+    """The best structures by test FIT, and the chosen one and the criteria's minima always.
+
+    Each marked; one the best rows do not hold is added below them.
+    """
+    from rich.table import Table
+    from rich.text import Text
+
+    from hvaclab.ident import summary_table
+
+    rows = summary_table(result.table)
+    marks = {result.selected.label: ["chosen"]}
+    marks.setdefault(result.fpe_min.label, []).append("FPE minimum")
+    marks.setdefault(result.naic_min.label, []).append("nAIC minimum")
+    shown = rows.head(TABLE_ROWS)
+    extra = rows[rows["structure"].isin(marks) & ~rows["structure"].isin(shown["structure"])]
+    table = Table(
+        title=Text(f"hvaclab identify: {signal} excitation, {estimator}, Ts = {sample_time:g} s")
+    )
+    for name in ("structure", "FPE (multi)", "nAIC (multi)", "mean FIT [%]", "stable", ""):
+        table.add_column(Text(name), justify="left" if name == "" else "right")
+    for _, row in [*shown.iterrows(), *extra.iterrows()]:
+        cells = (
+            str(row["structure"]),
+            f"{row['fpe_multi']:.4g}",
+            f"{row['naic_multi']:.2f}",
+            f"{row['fit_sim_test']:.2f}",
+            "yes" if row["stable"] else "no",
+            ", ".join(marks.get(row["structure"], [])),
+        )
+        table.add_row(*(Text(v) for v in cells), end_section=row.name == shown.index[-1])
+    return table
+
+
+def _data_note(warmup: float, plant) -> str:
+    """What the run identified on, beside what ``hvaclab benchmark`` identifies on."""
+    hours = plant.weather.duration / 3600.0
+    if warmup:
+        return f"identified on {hours:g} h: a {warmup:g} h warm-up and the bundled 48 h" + (
+            ", the plant hvaclab benchmark identifies on" if warmup == 24.0 else ""
+        )
+    return (
+        f"identified on the bundled {hours:g} h alone (the study's data); hvaclab benchmark "
+        "identifies on its plant, the 24 h warm-up and the 48 h (--warmup 24 gives its choice)"
     )

@@ -265,8 +265,8 @@ def render_report(
         "<h2>Figures</h2>",
         _img(figures["comparison"], "comparison of the controllers"),
         _img(figures["weather"], "outdoor temperature and irradiance"),
-        f"<p>Identification ({esc(ident.signal)} excitation, the study's setting): chosen "
-        f"ARX{esc(ident.selected.label)}; simulation FIT on the test part: {fits}.</p>",
+        f"<p>{esc(_sentence(result.identification_note()))}. Simulation FIT on the test "
+        f"part: {fits}.</p>",
         _img(figures["identification"], "identification run"),
     ]
     for cid in table:
@@ -275,6 +275,11 @@ def render_report(
         parts += provenance_section(provenance)
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _sentence(text: str) -> str:
+    """``text`` with its first letter upper case (the rest as it is)."""
+    return text[:1].upper() + text[1:]
 
 
 def _limit_text(result, max_discomfort: float) -> str:
