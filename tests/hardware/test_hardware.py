@@ -314,6 +314,11 @@ def test_base_auto_finds_the_balance_point_of_the_data(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["analyze", str(path), "--out", str(out), "--base", "auto"]) == 0
     assert "the best fit" in capsys.readouterr().out
+    # Every column of the tables written is named (no blank index column first).
+    for name, first in (("periods.csv", "period"), ("days.csv", "day")):
+        header = (out / name).read_text().splitlines()[0].split(",")
+        assert header[0] == first and all(header), (name, header[:3])
+    assert len(pd.read_csv(out / "periods.csv", index_col="period")) == len(auto.periods)
     assert main(["analyze", str(path), "--out", str(out), "--base", "warm"]) == 2
     assert "--base" in _one_error_line(capsys)
 

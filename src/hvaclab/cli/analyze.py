@@ -49,8 +49,9 @@ def analyze(
             raise ConfigError(f"--base {base_temp:g} °C is outside (-50, 60)")
     result = analyze_log(log, band=band, base_temp=base_temp)
     out_dir.mkdir(parents=True, exist_ok=True)
-    write_frame_csv(out_dir / "periods.csv", result.periods)
-    write_frame_csv(out_dir / "days.csv", result.days)
+    # First columns that name their rows (the period's number, the day), not a blank index.
+    write_frame_csv(out_dir / "periods.csv", result.periods.rename_axis("period"))
+    write_frame_csv(out_dir / "days.csv", result.days.set_index("day"))
     write_json(out_dir / "analysis.json", result.to_dict())
     print(format_analysis(result))
     print(f"wrote {out_dir}/periods.csv, days.csv, analysis.json")
