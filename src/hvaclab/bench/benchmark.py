@@ -189,15 +189,21 @@ class BenchmarkResult:
         """The KPI table as a DataFrame (:meth:`kpi_frame`)."""
         return self.kpi_frame()
 
-    def plot(self, ax=None):
-        """Energy against discomfort of every controller; returns the Figure.
+    def plot(self, ax=None, max_discomfort: float = ACCEPTABLE_DISCOMFORT):
+        """The benchmark's comparison figure: temperatures, energy and discomfort per controller.
 
-        This is the benchmark's comparison figure.
+        As the verdict counts them (the recommended controller and the limit of
+        ``max_discomfort`` per 48 h marked); returns the Axes
+        (:func:`hvaclab.report.figures.plot_comparison`).
         """
         from hvaclab.report.figures import plot_comparison
 
         tests = {cid: self.test_run(cid) for cid in self.runs}
-        return plot_comparison(tests, self.kpi_table(), STUDY_SETPOINT, ax=ax)
+        limit = self.comfort_limit(max_discomfort)
+        return plot_comparison(
+            tests, self.kpi_table(), STUDY_SETPOINT, ax=ax, band=self.band,
+            recommended=recommend(self.kpi_table(), limit), limit=limit,
+        )  # fmt: skip
 
     def test_run(self, cid: str) -> ClosedLoopResult:
         """A controller's run over the test window (the warm-up left out, times from its start)."""

@@ -109,7 +109,10 @@ def identify(
         save_model(stage / "model.json", result.system, arx=result.models, meta=meta)
         data, predictions = result.data, result.predictions()
         for name, axes in (
-            ("data", plot_identification_data(data, start=plant.weather.start)),
+            (
+                "data",
+                plot_identification_data(data, start=plant.weather.start, warmup_hours=warmup),
+            ),
             ("criteria", plot_order_criteria(result.table)),
             (
                 "predictions",

@@ -10,9 +10,11 @@ from hvaclab.units import SECONDS_PER_HOUR
 #: Seconds in an hour (the time axes are in hours).
 
 
-def _new_axes(rows: int, cols: int, figsize, margins=None, **kwargs):
+def new_axes(rows: int, cols: int, figsize, margins=None, **kwargs):
     """
     A new figure's axes, on the non-interactive backend (figures are written to files).
+
+    Every figure of :mod:`hvaclab.report` is made here.
 
     ``margins`` (left, right, bottom, top, gap between axes; inches) fixes the layout: for
     figures whose labels are known, it is a third of the cost of drawing the figure that
@@ -83,7 +85,7 @@ def clock_axis(ax, start) -> None:
 def _axes(ax, n: int, height: float = 2.4, margins=None):
     if ax is not None:
         return np.atleast_1d(ax)
-    return _new_axes(n, 1, (9, height * n), margins=margins, sharex=True)
+    return new_axes(n, 1, (9, height * n), margins=margins, sharex=True)
 
 
 def plot_plant_run(result, ax=None, band=None, title=None):
@@ -121,10 +123,13 @@ def plot_plant_run(result, ax=None, band=None, title=None):
         a0.axhspan(band.lower, band.upper, color="tab:green", alpha=0.12, label="comfort band")
     a0.set_ylabel("temperature [°C]")
     a0.legend(loc="upper left", ncol=4, fontsize="small")
+    # The command wide and pale under the speed: the speed follows it (through the ramp), so a
+    # line of the same width drawn over it would hide it.
+    wide = {"color": "tab:purple", "lw": 3.5, "alpha": 0.55, "label": "command"}
     if len(hours) > ENVELOPE_POINTS:
-        line(a1, "command", color="tab:purple", lw=0.8, label="command")
+        line(a1, "command", **wide)
     else:
-        a1.step(hours, ts["command"], where="post", color="tab:purple", lw=0.8, label="command")
+        a1.step(hours, ts["command"], where="post", **wide)
     line(a1, "speed", color="k", lw=0.8, label="actual speed")
     a1.set_ylabel("speed [-]")
     a1.set_ylim(-0.05, 1.05)
@@ -210,7 +215,7 @@ def plot_validation(sweep: dict, ax=None):
     ndarray of Axes
     """
     if ax is None:
-        ax = _new_axes(1, 3, (12, 3.8))
+        ax = new_axes(1, 3, (12, 3.8))
     axes = np.atleast_1d(ax)
     temps = sweep["temps_out"]
     titles = {
@@ -237,7 +242,7 @@ def plot_validation(sweep: dict, ax=None):
     return axes
 
 
-def plot_identification_data(data, ax=None, start=None):
+def plot_identification_data(data, ax=None, start=None, warmup_hours: float = 0.0):
     """
     The identification run (the study's Fig. 3): command, temperatures and powers.
 
@@ -248,6 +253,10 @@ def plot_identification_data(data, ax=None, start=None):
     ax : sequence of three Axes, optional
     start : pandas.Timestamp, optional
         The run's first instant (then the time axis reads local day and hour).
+    warmup_hours : float, default 0
+        The run's first hours that are the warm-up (a benchmark's plant): shaded, and a step of
+        the outdoor temperature where it meets the period (the first day repeated before a
+        day that does not start where it ends) is named. [h]
 
     Returns
     -------
@@ -255,6 +264,8 @@ def plot_identification_data(data, ax=None, start=None):
     """
     axes = _axes(ax, 3)
     hours = clock(data.index.to_numpy(), start)
+    if warmup_hours > 0:
+        _mark_warmup(axes, data, hours, warmup_hours * SECONDS_PER_HOUR)
     axes[0].step(hours, data["speed"], where="post", color="tab:purple")
     axes[0].set_ylabel("command [-]")
     axes[1].plot(hours, data["temp_out"], color="tab:orange", label="outdoor")
@@ -276,6 +287,31 @@ def plot_identification_data(data, ax=None, start=None):
     return axes
 
 
+#: A jump of the outdoor temperature between two samples larger than this is named. [K]
+_WEATHER_STEP = 0.5
+
+
+def _mark_warmup(axes, data, hours, warmup_s: float) -> None:
+    """Shade the warm-up on each axis; name the weather's step where it meets the period."""
+    t = data.index.to_numpy(dtype=float)
+    join = int(np.searchsorted(t, warmup_s))
+    if join <= 0 or join >= len(t):
+        return
+    for a in axes:
+        a.axvspan(hours[0], hours[join], color="0.5", alpha=0.12, lw=0)
+    middle = 0.5 * (hours[0] + hours[join])
+    axes[0].text(middle, 0.5, "warm-up", ha="center", va="center", fontsize="small", color="0.3",
+                 transform=axes[0].get_xaxis_transform())  # fmt: skip
+    step = float(data["temp_out"].iloc[join] - data["temp_out"].iloc[join - 1])
+    if abs(step) > _WEATHER_STEP:
+        axes[1].annotate(
+            f"the warm-up's weather meets the period's:\noutdoor temperature steps {step:+.1f} K",
+            xy=(hours[join], data["temp_out"].iloc[join]), xytext=(8, -28),
+            textcoords="offset points", fontsize="x-small", color="0.25",
+            arrowprops={"arrowstyle": "->", "color": "0.4", "lw": 0.8},
+        )  # fmt: skip
+
+
 def plot_order_criteria(table, ax=None):
     """
     FPE and nAIC of every structure (the study's Figs. 5 and 6), one line per output.
@@ -291,7 +327,7 @@ def plot_order_criteria(table, ax=None):
     ndarray of Axes
     """
     if ax is None:
-        ax = _new_axes(2, 1, (11, 6.5), sharex=True)
+        ax = new_axes(2, 1, (11, 6.5), sharex=True)
     axes = np.atleast_1d(ax)
     labels = None
     for output, rows in table.groupby("output", sort=False):
@@ -379,7 +415,7 @@ def plot_weather(weather, ax=None):
     """
     if ax is None:
         left, _, bottom, top, gap = _TIME_MARGINS
-        ax = _new_axes(1, 1, (9, 3.2), margins=(left, 0.85, bottom, top, gap))[0]
+        ax = new_axes(1, 1, (9, 3.2), margins=(left, 0.85, bottom, top, gap))[0]
     data = weather.data
     start = data.index[0]
     hours = clock((data.index - start).total_seconds(), start)
@@ -394,50 +430,114 @@ def plot_weather(weather, ax=None):
     return ax
 
 
-def plot_comparison(runs: dict, kpi_table: dict, setpoint: float, ax=None):
+def plot_comparison(
+    runs: dict,
+    kpi_table: dict,
+    setpoint: float,
+    ax=None,
+    *,
+    band=None,
+    recommended: str | None = None,
+    limit: float | None = None,
+):
     """
-    The controllers side by side (the study's Fig. 17).
+    The controllers side by side (the study's Fig. 17), as the verdict counts them.
 
-    Signed temperature error against the set-point as boxplots, electrical energy and discomfort as
-    bars.
+    The signed indoor temperature error against the set-point as boxplots (the comfort band
+    shaded), the end-state-corrected electrical energy (with its uncertainty) and each
+    controller's own discomfort (the recommendation's: above the band, and below it beyond the
+    house without cooling) as bars with their values, the recommendation's limit as a line, and
+    the recommended controller marked.
 
     Parameters
     ----------
     runs : dict
         Controller id -> ClosedLoopResult.
     kpi_table : dict
-        Controller id -> KPIs.
+        Controller id -> KPIs (``BenchmarkResult.kpi_table()``; without the corrected energy
+        and own discomfort, the plain energy and discomfort are drawn).
     setpoint : float
         Reference of the error. [°C]
     ax : sequence of three Axes, optional
+    band : ComfortBand, optional
+        Shaded on the error axes (as the error it allows).
+    recommended : str, optional
+        The recommended controller (marked ``*``, its bars outlined).
+    limit : float, optional
+        The recommendation's discomfort limit over the period (a dashed line). [K h]
 
     Returns
     -------
     ndarray of Axes
+
+    Notes
+    -----
+    The discomfort axis is linear up to the limit and logarithmic above it (``symlog``) when
+    the largest value is more than 20 times the limit (a season: tens to thousands of K h), so
+    the controllers near the limit stay apart; the values are written on the bars.
     """
+    from hvaclab.bench.ranking import ranking_discomfort
+
     if ax is None:
-        ax = _new_axes(1, 3, (13, 4.2))
+        ax = new_axes(1, 3, (13, 4.6))
     axes = np.atleast_1d(ax)
     ids = list(runs)
+    labels = [f"{i} *" if i == recommended else i for i in ids]
     errors = [runs[i].plant.timeseries["temp_in"].to_numpy() - setpoint for i in ids]
+    if band is not None:
+        label = f"comfort band {band.lower:g}-{band.upper:g} °C"
+        axes[0].axhspan(band.lower - setpoint, band.upper - setpoint, color="tab:green",
+                        alpha=0.12, label=label)  # fmt: skip
+        axes[0].legend(loc="lower left", fontsize="small")
     axes[0].boxplot(errors, showfliers=False)
     axes[0].set_xticks(range(1, len(ids) + 1))
-    axes[0].set_xticklabels(ids, rotation=45, ha="right", fontsize="small")
     axes[0].axhline(0.0, color="k", lw=0.8)
-    axes[0].set_ylabel(f"indoor minus {setpoint:g} °C [K]")
+    axes[0].set_ylabel(f"indoor air minus {setpoint:g} °C [K]")
+    axes[0].set_title("indoor air temperature", fontsize="medium")
     x = np.arange(len(ids))
-    energy = [kpi_table[i]["energy_elec"] for i in ids]
-    axes[1].bar(x, energy, color="tab:blue")
+    rows = [kpi_table[i] for i in ids]
+    corrected = all("energy_elec_corrected" in r for r in rows)
+    energy = [r["energy_elec_corrected" if corrected else "energy_elec"] for r in rows]
+    spread = [r.get("energy_correction_uncertainty", 0.0) for r in rows] if corrected else None
+    own = [ranking_discomfort(r) for r in rows]
+    edges = ["k" if i == recommended else "none" for i in ids]
+    bars = axes[1].bar(x, energy, color="tab:blue", yerr=spread, capsize=3,
+                       edgecolor=edges, linewidth=1.6)  # fmt: skip
+    axes[1].bar_label(bars, fmt="%.1f", fontsize="x-small", padding=2)
     axes[1].set_ylabel("electrical energy [kWh]")
-    discomfort = [kpi_table[i]["discomfort"] for i in ids]
-    axes[2].bar(x, discomfort, color="tab:red")
+    axes[1].set_title("energy, end-state corrected" if corrected else "energy",
+                      fontsize="medium")  # fmt: skip
+    axes[1].margins(y=0.12)
+    bars = axes[2].bar(x, own, color="tab:red", edgecolor=edges, linewidth=1.6)
+    axes[2].bar_label(bars, fmt=_short_number, fontsize="x-small", padding=2)
+    own_only = any("discomfort_attributable" in r for r in rows)
+    axes[2].set_title("own discomfort (the recommendation's)" if own_only else "discomfort",
+                      fontsize="medium")  # fmt: skip
     axes[2].set_ylabel("discomfort [K h]")
-    for a in axes[1:]:
-        a.set_xticks(x)
-        a.set_xticklabels(ids, rotation=45, ha="right", fontsize="small")
+    if limit is not None:
+        axes[2].axhline(limit, color="k", ls="--", lw=1.0, label=f"limit {limit:.3g} K h")
+        axes[2].legend(loc="upper left", fontsize="small")
+        if limit > 0 and max(own, default=0.0) > 20.0 * limit:
+            axes[2].set_yscale("symlog", linthresh=limit)
+    axes[2].margins(y=0.12)
     for a in axes:
+        a.set_xticks(range(1, len(ids) + 1) if a is axes[0] else x)
+        a.set_xticklabels(labels, rotation=45, ha="right", fontsize="small")
         a.grid(alpha=0.3, axis="y")
+        for tick in a.get_xticklabels():
+            if tick.get_text() == f"{recommended} *":
+                tick.set_fontweight("bold")
+    if recommended is not None:
+        axes[0].figure.suptitle(f"* recommended: {recommended} (least corrected energy within "
+                                "the discomfort limit)", fontsize="medium")  # fmt: skip
     return axes
+
+
+def _short_number(value: float) -> str:
+    """A bar's value in three significant figures, thousands written out (1055, not 1.06e+03)."""
+    if abs(value) >= 100:
+        return f"{value:.0f}"
+    return f"{value:.3g}" if abs(value) >= 1 else f"{value:.2f}"
 
 
 def plot_savings(table, baseline: str, ax=None):
@@ -446,7 +546,7 @@ def plot_savings(table, baseline: str, ax=None):
     At the smallest forecast error of each (from :func:`hvaclab.bench.sweep.savings_table`).
     """
     if ax is None:
-        ax = _new_axes(1, 1, (9, 4.5))[0]
+        ax = new_axes(1, 1, (9, 4.5))[0]
     flat = table.reset_index()
     flat = flat[flat["forecast_rmse"] == flat.groupby("weather")["forecast_rmse"].transform("min")]
     pivot = flat.pivot_table(index="controller", columns="weather", values="saving_pct")
@@ -468,7 +568,7 @@ def plot_forecast(table, axes=None):
     The mean over climates (from :func:`hvaclab.bench.sweep.forecast_table`).
     """
     if axes is None:
-        axes = _new_axes(1, 2, (10, 4))
+        axes = new_axes(1, 2, (12, 4))
     flat = (
         table.reset_index()
         .groupby(["controller", "forecast_rmse"])[["energy_elec", "discomfort"]]
@@ -482,121 +582,6 @@ def plot_forecast(table, axes=None):
     axes[0].set_ylabel("electrical energy [kWh]")
     axes[1].set_xlabel("forecast RMSE [K]")
     axes[1].set_ylabel("discomfort [K h]")
-    axes[1].legend(fontsize=8)
-    return axes
-
-
-def plot_monthly_energy(monthly: dict, ax=None):
-    """
-    Electrical energy month by month, one bar per controller (a season benchmark).
-
-    Parameters
-    ----------
-    monthly : dict
-        Controller id to its :func:`hvaclab.bench.season.monthly` table.
-    ax : Axes, optional
-
-    Returns
-    -------
-    ndarray of Axes
-    """
-    axes = np.atleast_1d(ax) if ax is not None else _new_axes(1, 1, (9, 3.8))
-    a = axes[0]
-    ids = list(monthly)
-    months = list(next(iter(monthly.values())).index) if ids else []
-    width = 0.8 / max(len(ids), 1)
-    x = np.arange(len(months))
-    for i, cid in enumerate(ids):
-        values = monthly[cid]["energy_elec"].reindex(months).to_numpy()
-        a.bar(x + (i - (len(ids) - 1) / 2) * width, values, width, label=cid)
-    a.set_xticks(x, months)
-    a.set_ylabel("electrical energy [kWh]")
-    a.set_title("energy by month", fontsize="medium")
-    a.grid(axis="y", alpha=0.3)
-    a.legend(fontsize="small", ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    return axes
-
-
-def plot_carpet(runs: dict, start, band=None, column: str = "temp_in"):
-    """
-    Carpet plots of the indoor temperature (hour of day against day), one per controller.
-
-    Parameters
-    ----------
-    runs : dict
-        Controller id to a time series (index: seconds from ``start``; resampled is fine).
-    start : pandas.Timestamp
-        The first instant, tz-aware (the days and hours are the weather's local time).
-    band : ComfortBand, optional
-        Its limits set the colour scale's range (1 K beyond each).
-    column : str, default "temp_in"
-
-    Returns
-    -------
-    ndarray of Axes
-    """
-    import pandas as pd
-
-    n = len(runs)
-    cols = 2 if n > 1 else 1
-    rows = -(-n // cols)
-    axes = _new_axes(rows, cols, (11, 2.6 * rows), sharex=True, sharey=True).ravel()
-    low, high = (band.lower - 1.0, band.upper + 1.0) if band is not None else (None, None)
-    image = None
-    for a, (cid, ts) in zip(axes, runs.items(), strict=False):
-        when = start + pd.to_timedelta(ts.index.to_numpy(), unit="s")
-        frame = pd.DataFrame(
-            {"day": when.normalize().tz_localize(None), "hour": when.hour, column: ts[column]}
-        )
-        grid = frame.pivot_table(index="hour", columns="day", values=column, aggfunc="mean")
-        days = grid.columns
-        image = a.pcolormesh(
-            np.arange(len(days) + 1), np.arange(25), grid.to_numpy(), cmap="coolwarm",
-            vmin=low, vmax=high, shading="flat",
-        )  # fmt: skip
-        step = max(1, len(days) // 6)
-        a.set_xticks(
-            np.arange(0, len(days), step) + 0.5, [d.strftime("%d %b") for d in days[::step]]
-        )
-        a.set_yticks([0, 6, 12, 18, 24])
-        a.set_title(cid, fontsize="small")
-    for i, a in enumerate(axes):
-        if i >= n:
-            a.set_visible(False)
-        elif i + cols >= n:  # nothing below it: it shows the days
-            a.tick_params(labelbottom=True)
-    for a in axes[::cols]:
-        a.set_ylabel("hour of day")
-    if image is not None:
-        bar = axes[0].figure.colorbar(image, ax=axes[:n].tolist(), shrink=0.8)
-        name = {"temp_in": "indoor air", "temp_op": "operative"}.get(column, column)
-        bar.set_label(f"{name} temperature [°C]")
-    return axes
-
-
-def plot_weekly_savings(savings, reference: str, ax=None):
-    """
-    The spread of the weekly savings against ``reference``, one box per controller.
-
-    Parameters
-    ----------
-    savings : DataFrame
-        :func:`hvaclab.bench.season.weekly_savings` (weeks x controllers). [%]
-    reference : str
-    ax : Axes, optional
-
-    Returns
-    -------
-    ndarray of Axes
-    """
-    axes = np.atleast_1d(ax) if ax is not None else _new_axes(1, 1, (9, 3.6))
-    a = axes[0]
-    ids = [c for c in savings.columns if c != reference]
-    data = [savings[c].dropna().to_numpy() for c in ids]
-    a.boxplot(data, tick_labels=ids, showmeans=True)
-    a.axhline(0.0, color="k", lw=0.8)
-    a.set_ylabel(f"weekly saving vs {reference} [%]")
-    a.set_title(f"weekly savings against {reference} ({len(savings)} weeks)", fontsize="medium")
-    a.tick_params(axis="x", labelrotation=20, labelsize="small")
-    a.grid(axis="y", alpha=0.3)
+    # Beside the axes: inside, seven controllers' names covered their lines.
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return axes

@@ -29,6 +29,7 @@ from hvaclab.control import reference_id
 from hvaclab.errors import ConfigError
 from hvaclab.parallel import Background, fork_map
 from hvaclab.report import figures as fig
+from hvaclab.report import season_figures
 from hvaclab.report.html import render_report
 from hvaclab.units import SECONDS_PER_HOUR
 
@@ -247,9 +248,14 @@ def write_benchmark(
             identification_job(staging, result.identification, result.weather, result.warmup_hours)
         )
         if tests:
+            limit = result.comfort_limit(max_discomfort)
+            verdict = {"band": band, "limit": limit,
+                       "recommended": recommend(result.kpi_table(), limit)}  # fmt: skip
             jobs[staging / "comparison.png"] = functools.partial(
                 _save_plot,
-                functools.partial(fig.plot_comparison, tests, result.kpi_table(), STUDY_SETPOINT),
+                functools.partial(
+                    fig.plot_comparison, tests, result.kpi_table(), STUDY_SETPOINT, **verdict
+                ),
             )
         for cid, run in tests.items():
             jobs.update(run_jobs(staging, cid, run, band, timeseries_format))
@@ -302,7 +308,8 @@ def identification_job(
     On the clock of the period with its warm-up.
     """
     start = weather.start - pd.Timedelta(hours=warmup_hours)
-    plot = functools.partial(fig.plot_identification_data, study.data, start=start)
+    plot = functools.partial(fig.plot_identification_data, study.data, start=start,
+                             warmup_hours=warmup_hours)  # fmt: skip
     return {staging / "identification.png": functools.partial(_save_plot, plot)}
 
 
@@ -396,12 +403,12 @@ def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Pa
         staging / "monthly.csv": functools.partial(io.write_frame_csv, frame=monthly),
         staging / "weekly.csv": functools.partial(io.write_frame_csv, frame=weekly),
         staging / "monthly.png": functools.partial(
-            _save_plot, functools.partial(fig.plot_monthly_energy, result.monthly)
+            _save_plot, functools.partial(season_figures.plot_monthly_energy, result.monthly)
         ),
         staging / "carpet.png": functools.partial(
             _save_plot,
             functools.partial(
-                fig.plot_carpet,
+                season_figures.plot_carpet,
                 {cid: run.plant.timeseries for cid, run in tests.items()},
                 result.weather.start,
                 result.band,
@@ -412,7 +419,7 @@ def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Pa
     if reference in result.weekly and len(result.weekly[reference]):
         savings = season.weekly_savings(result.weekly, reference)
         jobs[staging / "weekly-savings.png"] = functools.partial(
-            _save_plot, functools.partial(fig.plot_weekly_savings, savings, reference)
+            _save_plot, functools.partial(season_figures.plot_weekly_savings, savings, reference)
         )
     return jobs
 
