@@ -301,6 +301,14 @@ def test_seer_rejects_bad_input(kwargs):
 def test_validate_writes_the_reference_and_seer(validate_run):
     tmp_path, printed = validate_run
     assert "EnergyPlus" in printed and "SEER" in printed and "EER" in printed
+    # Both tables compare in one order: the plant first, then what it is compared with.
+    assert "plant / ASHPC [kW], plant vs ASHPC [%]" in printed
+    assert "plant / reference, plant vs reference [%]" in " ".join(printed.split())
+    first = json.loads((tmp_path / "validation.json").read_text())["points"][0]
+    cooling = (
+        f"{first['plant']['power_cool'] / 1e3:.2f} / {first['ashpc']['power_cool'] / 1e3:.2f}"
+    )
+    assert cooling in printed
     data = json.loads((tmp_path / "validation.json").read_text())
     assert data["points"]  # the ASHPC table is still there
     assert len(data["reference"]["rows"]) == len(seer.REFERENCE_POINTS)

@@ -66,14 +66,15 @@ def _print_validation(out_dir: Path, wall: float, rows, comparison, rating) -> N
     from rich.table import Table
     from rich.text import Text
 
-    table = Table(title=Text("hvaclab validate: ASHPC / plant [kW], plant vs ASHPC [%]"))
+    # Both tables: the plant first, then what it is compared with, then the plant's difference.
+    table = Table(title=Text("hvaclab validate: plant / ASHPC [kW], plant vs ASHPC [%]"))
     for name in ("T_out °C", "u", "cooling", "compressor", "condenser"):
         table.add_column(Text(name), justify="right")
     for row in rows:
         a, p, e = row["ashpc"], row["plant"], row["error_pct"]
         cells = [f"{row['temp_out']:g}", f"{row['speed']:g}" + (" *" if row["warning"] else "")]
         cells += [
-            f"{a[k] / 1e3:.2f} / {p[k] / 1e3:.2f} {e[k]:+.1f}%"
+            f"{p[k] / 1e3:.2f} / {a[k] / 1e3:.2f} {e[k]:+.1f}%"
             for k in ("power_cool", "power_comp", "power_cond")
         ]
         table.add_row(*(Text(c) for c in cells))
