@@ -54,3 +54,16 @@ def test_the_import_layers_hold():
 
 def test_codespell_finds_no_typo():
     _check(_run("codespell", *CODESPELL_PATHS))
+
+
+def test_no_test_prints_into_pytests_progress():
+    # Output a test prints goes to its captured output (shown with -rP or on failure); a
+    # table printed with capture disabled lands in the middle of pytest's progress line.
+    disabled = ("capsys" + ".disabled(", "capfd" + ".disabled(", "capture" + "manager")
+    found = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for path in sorted((ROOT / "tests").rglob("*.py"))
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1)
+        if any(word in line for word in disabled)
+    ]
+    assert not found, found

@@ -179,17 +179,19 @@ def test_plant_vs_reference_errors_are_finite_and_reported(comparison, capsys):
     assert comparison["scale_factor"] == pytest.approx(
         comparison["rated_capacity"] / HEAT_PUMP_VSAS.capacities[-1]
     )
-    with capsys.disabled():
-        print("\nplant vs EnergyPlus HeatPumpVSAS reference, 27 °C / 19 °C wet bulb indoors")
-        print(" T_out  u    Q plant/ref [W]   err   P plant/ref [W]  err   COP plant/ref  err")
-        for r in rows:
-            p, q, e = r["plant"], r["reference"], r["error_pct"]
-            print(
-                f"{r['temp_out']:5.0f} {r['command']:5.2f} {p['capacity']:8.0f} /"
-                f"{q['capacity']:6.0f} {e['capacity']:+6.1f}% {p['power']:6.0f} /"
-                f"{q['power']:5.0f} {e['power']:+6.1f}% {p['cop']:6.2f} /{q['cop']:5.2f}"
-                f" {e['cop']:+6.1f}%"
-            )
+    # The table is printed into the test's captured output (pytest -rP shows it, a failure
+    # shows it), not into pytest's progress line.
+    print("\nplant vs EnergyPlus HeatPumpVSAS reference, 27 °C / 19 °C wet bulb indoors")
+    print(" T_out  u    Q plant/ref [W]   err   P plant/ref [W]  err   COP plant/ref  err")
+    for r in rows:
+        p, q, e = r["plant"], r["reference"], r["error_pct"]
+        print(
+            f"{r['temp_out']:5.0f} {r['command']:5.2f} {p['capacity']:8.0f} /"
+            f"{q['capacity']:6.0f} {e['capacity']:+6.1f}% {p['power']:6.0f} /"
+            f"{q['power']:5.0f} {e['power']:+6.1f}% {p['cop']:6.2f} /{q['cop']:5.2f}"
+            f" {e['cop']:+6.1f}%"
+        )
+    assert "plant vs EnergyPlus" in capsys.readouterr().out
     for r in rows:
         for key in seer.REFERENCE_COMPARED:
             assert math.isfinite(r["error_pct"][key]), (r["temp_out"], r["command"], key)
