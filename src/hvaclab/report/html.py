@@ -57,12 +57,14 @@ img { max-width: 100%; height: auto; border: 1px solid #eee; margin: 0.4em 0; }
 
 
 def _fmt(value, digits=2) -> str:
+    """A table cell: the same decimals for every value of a column, whatever its size.
+
+    A season's 1054.53 kWh beside 738.59 kWh, not "1,055" beside "738.59".
+    """
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "&ndash;"
     if isinstance(value, int) and not isinstance(value, bool):  # counts stay whole
-        return f"{value:,d}"
-    if abs(value) >= 1000:
-        return f"{value:,.0f}"
+        return f"{value:d}"
     return f"{value:.{digits}f}"
 
 
