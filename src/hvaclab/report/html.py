@@ -74,20 +74,25 @@ def _img(png: bytes, alt: str) -> str:
 
 
 def _saving(kpi_table, cid, reference) -> float | None:
+    """The saving against ``reference``: ``100 (1 - E / E_reference)`` [%], positive = less.
+
+    The sign of every saving hvaclab reports (a sweep's, a season's weekly, the sensitivity's);
+    on the energy the ranking counts.
+    """
     if reference not in kpi_table:
         return None
     ref = ranking_energy(kpi_table[reference])
-    return 100.0 * (ranking_energy(kpi_table[cid]) - ref) / ref if ref > 0 else None
+    return 100.0 * (1.0 - ranking_energy(kpi_table[cid]) / ref) if ref > 0 else None
 
 
-def _compared(change_pct: float, noun: str, other: str) -> str:
-    """A relative energy change in words.
+def _compared(saving_pct: float, noun: str, other: str) -> str:
+    """A saving in words.
 
     ``17 % less energy than X``, ``4 % more than X``, ``about as much as X``.
     """
-    if round(change_pct) == 0:
+    if round(saving_pct) == 0:
         return f"about as much {noun}as {other}"
-    return f"{abs(change_pct):.0f} % {'less' if change_pct < 0 else 'more'} {noun}than {other}"
+    return f"{abs(saving_pct):.0f} % {'less' if saving_pct > 0 else 'more'} {noun}than {other}"
 
 
 def render_report(
@@ -227,8 +232,10 @@ def render_report(
         )
     parts += [
         "<h2>Energy against the baselines</h2>",
-        "<p>Change of electrical energy, in percent (negative = saving).</p>",
-        "<table><tr><th>controller</th><th>vs On-Off [%]</th><th>vs PI + hysteresis [%]</th></tr>",
+        "<p>Saving of electrical energy (end-state corrected), in percent: positive is less "
+        "energy, as in the sweeps' and the season's savings.</p>",
+        "<table><tr><th>controller</th><th>saving vs On-Off [%]</th>"
+        "<th>saving vs PI + hysteresis [%]</th></tr>",
         *rows,
         "</table>",
     ]
