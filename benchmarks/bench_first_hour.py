@@ -1,0 +1,138 @@
+"""
+A new user's first commands, timed beside an earlier revision in the same run.
+
+What issue 27 set targets for: ``hvaclab --help`` and ``hvaclab simulate --list`` (at most
+0.5 s), the default ``hvaclab benchmark`` with warm caches (at most 4 s) and with empty ones
+(at most 20 s), and optionally a simulation on a new EPW site (a weather file whose performance
+map is not cached yet; at most 3 s of set-up). Checks out ``REV`` (default ``main``) into a
+temporary git worktree and runs each command alternately with that revision's sources and this
+tree's (the same interpreter and installed packages; only ``PYTHONPATH`` differs), and prints
+the median and the range of each.
+
+- warm: the commands' caches as a second run finds them (one untimed run first fills them);
+- cold (``--cold``): an empty hvaclab cache (``HVACLAB_CACHE_DIR``: refrigerant tables and
+  performance maps) and an empty numba cache (``NUMBA_CACHE_DIR``: the compiled kernels), new
+  for every run, as on a fresh clone;
+- new site (``--new-site EPW``): ``simulate --speed 0.5`` on 24 h of that file with the
+  refrigerant tables cached but no performance map for the file's site pressure.
+
+Run: ``python benchmarks/bench_first_hour.py [REV] [--repeats N] [--cold]
+[--new-site ../shared/data/weather/chicago.epw]``. On a shared machine, run it when it is
+otherwise idle: the commands of a few hundred milliseconds move with the load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from compare_revisions import ROOT, _worktree
+
+CODE = "import sys; from hvaclab.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def _time(src: Path, args: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+    """Wall and CPU time [s] of one ``hvaclab ARGS``, a new interpreter with ``src`` on the path.
+
+    The CPU time (user and system, of the command's process and the workers it waited for)
+    moves less with the machine's load than the wall time.
+    """
+    full = {**os.environ, **(env or {}), "PYTHONPATH": str(src)}
+    with tempfile.TemporaryFile() as err:  # a file: a pipe could fill while we wait
+        start = time.perf_counter()
+        child = subprocess.Popen([sys.executable, "-c", CODE, *args], env=full,
+                                 stdout=subprocess.DEVNULL, stderr=err)  # fmt: skip
+        _, status, usage = os.wait4(child.pid, 0)
+        wall = time.perf_counter() - start
+        if os.waitstatus_to_exitcode(status) != 0:
+            err.seek(0)
+            raise SystemExit(f"hvaclab {' '.join(args)} failed with {src}: "
+                             f"{err.read().decode()[-2000:]}")  # fmt: skip
+    return wall, usage.ru_utime + usage.ru_stime
+
+
+def _fresh(tmp: Path, name: str) -> dict[str, str]:
+    """Empty hvaclab and numba caches for one run."""
+    folder = Path(tempfile.mkdtemp(prefix=f"{name}-", dir=tmp))
+    return {"HVACLAB_CACHE_DIR": str(folder / "hvaclab"), "NUMBA_CACHE_DIR": str(folder / "nb")}
+
+
+def _tables_only(tmp: Path, name: str, warm: Path) -> dict[str, str]:
+    """A cache with the refrigerant tables of ``warm`` and no performance map."""
+    env = _fresh(tmp, name)
+    target = Path(env["HVACLAB_CACHE_DIR"])
+    target.mkdir(parents=True)
+    for table in warm.glob("refrigerant-*"):
+        shutil.copy2(table, target / table.name)
+    env.pop("NUMBA_CACHE_DIR")  # the kernels compiled already: only the map is new
+    return env
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
+    parser.add_argument("rev", nargs="?", default="main")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--cold", action="store_true", help="also the empty-cache benchmark")
+    parser.add_argument("--new-site", type=Path, help="an EPW file for the new-site run")
+    args = parser.parse_args()
+    load = os.getloadavg()[0]
+    print(f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}, load average {load:.2f}; "
+          f"{args.rev} vs this tree; {args.repeats} repeats")  # fmt: skip
+    with tempfile.TemporaryDirectory() as folder:
+        tmp = Path(folder)
+        trees = {args.rev: _worktree(args.rev, tmp / "old"), "this tree": ROOT / "src"}
+        warm = {name: _fresh(tmp, f"warm-{i}") for i, name in enumerate(trees)}
+        out = str(tmp / "out")
+        cases: dict[str, tuple[list[str], object]] = {
+            "hvaclab --help": (["--help"], None),
+            "hvaclab simulate --list": (["simulate", "--list"], None),
+            "hvaclab benchmark (warm)": (["benchmark", "--out", out], "warm"),
+        }
+        if args.cold:
+            cases["hvaclab benchmark (empty caches)"] = (["benchmark", "--out", out], "cold")
+        if args.new_site is not None:
+            site = ["simulate", "--speed", "0.5", "--weather", str(args.new_site.resolve()),
+                    "--start", "07-15", "--hours", "24", "--out", out]  # fmt: skip
+            cases[f"simulate on a new site ({args.new_site.name})"] = (site, "site")
+        times: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
+        cpus: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
+        try:
+            for name, src in trees.items():  # fill each tree's warm caches (and bytecode)
+                _time(src, ["benchmark", "--out", out], warm[name])
+            for _ in range(args.repeats):
+                for case, (command, kind) in cases.items():
+                    for i, (name, src) in enumerate(trees.items()):
+                        env = warm[name]
+                        if kind == "cold":
+                            env = _fresh(tmp, f"cold-{i}")
+                        elif kind == "site":
+                            env = _tables_only(
+                                tmp, f"site-{i}", Path(warm[name]["HVACLAB_CACHE_DIR"])
+                            )
+                        wall, cpu = _time(src, command, env)
+                        times[case][name].append(wall)
+                        cpus[case][name].append(cpu)
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
+                            str(tmp / "old")], capture_output=True)  # fmt: skip
+    width = max(len(c) for c in cases)
+    print(f"{'wall median (range); CPU median':{width}}  " + "  ".join(f"{n:>38}" for n in trees))
+    for case, by_tree in times.items():
+        cells = [
+            f"{statistics.median(t):6.2f} s ({min(t):.2f}-{max(t):.2f}); CPU "
+            f"{statistics.median(cpus[case][name]):.2f} s"
+            for name, t in by_tree.items()
+        ]
+        print(f"{case:{width}}  " + "  ".join(f"{c:>38}" for c in cells))
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
