@@ -22,9 +22,11 @@ import pandas as pd
 from hvaclab import __version__, io
 from hvaclab.bench import season
 from hvaclab.bench.benchmark import STUDY_SETPOINT, VERDICT_UNITS, BenchmarkResult, study_table_4
+from hvaclab.bench.end_state import RUNOUT_HOURS
 from hvaclab.bench.kpis import END_STATE_UNITS, KPI_UNITS
 from hvaclab.bench.provenance import provenance
 from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, draws, recommend
+from hvaclab.bench.savings import saving_split
 from hvaclab.control import reference_id
 from hvaclab.errors import ConfigError
 from hvaclab.parallel import Background, fork_map
@@ -106,6 +108,7 @@ def benchmark_payload(
     return {
         "units": {**KPI_UNITS, **END_STATE_UNITS, **VERDICT_UNITS},
         "controllers": result.kpi_table(),
+        "saving_split": _saving_splits(result.kpi_table()),
         "failed": dict(result.failures),
         "recommendation": {
             "controller": recommend(result.kpi_table(), limit),
@@ -141,9 +144,16 @@ def benchmark_payload(
             else None,
             "note": "heat_stored_end [kWh thermal]: the change of the heat in the house over "
             "the period (end minus start) minus the reference run's change; "
-            "energy_elec_corrected = energy_elec + heat_stored_end / cop_mean (a run that "
-            "never ran: the middle of its COP range); energy_correction_uncertainty: half the "
-            "correction's range between the run's 10th- and 90th-percentile COP",
+            "energy_end_correction: its worth by run-outs, the run's start and end states each "
+            f"continued {RUNOUT_HOURS:g} h under PI + hysteresis over the weather after the "
+            "period, the "
+            "energy difference of the two minus the reference run's "
+            "(hvaclab.bench.end_state); energy_elec_corrected = energy_elec + "
+            "energy_end_correction; energy_correction_uncertainty: half the correction's "
+            "difference under PI with a variable set-point, plus what the run-outs left "
+            "unsettled",
+            "runout_weather": result.runout_weather,
+            "runouts_met": {cid: end.met for cid, end in result.end_states.items()},
         },
         "season": season_payload(result),
         "timeseries": {
@@ -168,6 +178,18 @@ def benchmark_payload(
             weather_source=weather_source,
             house_preset=house_preset,
         ),
+    }
+
+
+def _saving_splits(table: dict) -> dict:
+    """Each controller's saving against PI + hysteresis, split (:mod:`hvaclab.bench.savings`)."""
+    reference = reference_id()
+    if reference not in table:
+        return {}
+    return {
+        "reference": reference,
+        "note": "saving = delivered_less + better_cop [kWh], and in percent of the reference's",
+        "controllers": {cid: saving_split(table[reference], k) for cid, k in table.items()},
     }
 
 
@@ -249,14 +271,11 @@ def write_benchmark(
         )
         if tests:
             limit = result.comfort_limit(max_discomfort)
-            verdict = {"band": band, "limit": limit,
-                       "recommended": recommend(result.kpi_table(), limit)}  # fmt: skip
-            jobs[staging / "comparison.png"] = functools.partial(
-                _save_plot,
-                functools.partial(
-                    fig.plot_comparison, tests, result.kpi_table(), STUDY_SETPOINT, **verdict
-                ),
-            )
+            comparison = functools.partial(
+                fig.plot_comparison, tests, result.kpi_table(), STUDY_SETPOINT, band=band,
+                recommended=recommend(result.kpi_table(), limit), limit=limit,
+            )  # fmt: skip
+            jobs[staging / "comparison.png"] = functools.partial(_save_plot, comparison)
         for cid, run in tests.items():
             jobs.update(run_jobs(staging, cid, run, band, timeseries_format))
         if result.monthly:

@@ -6,6 +6,8 @@ Each function returns the Axes it drew on (:mod:`hvaclab.report.figures` has the
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hvaclab.report.figures import new_axes
@@ -80,8 +82,10 @@ def plot_carpet(runs: dict, start, band=None, column: str = "temp_in"):
             {"day": when.normalize().tz_localize(None), "hour": when.hour, column: ts[column]}
         )
         grids[cid] = frame.pivot_table(index="hour", columns="day", values=column, aggfunc="mean")
-    values = np.concatenate([g.to_numpy().ravel() for g in grids.values()]) if grids else []
-    data_low, data_high = (float(np.nanmin(values)), float(np.nanmax(values))) if n else (0, 1)
+    values = np.concatenate([g.to_numpy().ravel() for g in grids.values()]) if grids else None
+    data_low, data_high = (
+        (float(np.nanmin(values)), float(np.nanmax(values))) if values is not None else (0.0, 1.0)
+    )
     if band is not None:
         low, high = band.lower - CARPET_MARGIN, band.upper + CARPET_MARGIN
     else:
@@ -184,7 +188,8 @@ def plot_weekly_savings(savings, reference: str, ax=None):
     a = axes[0]
     ids = [c for c in savings.columns if c != reference]
     data = [savings[c].dropna().to_numpy(dtype=float) for c in ids]
-    mean_style = {"marker": "^", "markerfacecolor": "tab:green", "markeredgecolor": "tab:green"}
+    mean_style: dict[str, Any] = {"marker": "^", "markerfacecolor": "tab:green",
+                                  "markeredgecolor": "tab:green"}  # fmt: skip
     a.boxplot(data, tick_labels=ids, showmeans=True, meanprops=mean_style,
               medianprops={"color": "tab:orange"}, flierprops={"markersize": 3})  # fmt: skip
     low, high = _robust_limits(data)
