@@ -20,6 +20,7 @@ from hvaclab.cli.common import (
     open_output,
     out_path,
     repeated_year_warning,
+    split_list,
     started,
 )
 from hvaclab.errors import ConfigError
@@ -336,7 +337,7 @@ def parse_controllers(text: str | None) -> tuple[str, ...]:
 
     if text is None or text.strip() == "":
         return registered()
-    ids = tuple(s.strip() for s in text.split(",") if s.strip())
+    ids = split_list(text, "--controllers")
     unknown = [i for i in ids if i not in registered()]
     if unknown:
         raise ConfigError(
