@@ -144,6 +144,27 @@ def test_identify_with_the_benchmarks_warmup_chooses_as_the_benchmark(
     assert "hvaclab identify runs on the bundled 48 h alone (--warmup 24: this one)" in note
 
 
+def test_a_long_runs_identification_note_names_the_experiments_14_days():
+    # A season's experiment runs over the plant's first 14 days (design.experiments.MAX_HOURS),
+    # not the whole season: the note says so.
+    from types import SimpleNamespace
+
+    from hvaclab import Scenario
+    from hvaclab.bench.benchmark import BenchmarkResult
+    from hvaclab.weather import load_weather
+
+    source = load_weather("tirana-year")
+    scenario = Scenario(source.select("06-01", 30 * 24.0), warmup_source=source)
+    ident = SimpleNamespace(signal="step", selected=SimpleNamespace(label="(2,4,0)"))
+    result = SimpleNamespace(identification=ident, weather=scenario.weather,
+                             warmup_hours=24.0, scenario=scenario)  # fmt: skip
+    note = BenchmarkResult.identification_note(result)
+    assert note == (
+        "identification (step excitation): ARX(2,4,0) on the plant's first 336 h, the 24 h "
+        "warm-up and the period's first 312 h"
+    )
+
+
 @pytest.mark.parametrize(
     "args",
     [["--signal", "chirp"], ["--train-fraction", "1.5"], ["--sample-time", "0"],

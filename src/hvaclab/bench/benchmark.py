@@ -28,6 +28,7 @@ from hvaclab.control import reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
 from hvaclab.design import Design, cached_design, identification, plant_fingerprint
 from hvaclab.design.builder import remember
+from hvaclab.design.experiments import MAX_HOURS as EXPERIMENT_MAX_HOURS
 from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult
@@ -120,12 +121,17 @@ class BenchmarkResult:
         """
         ident = self.identification
         period = self.weather.duration / SECONDS_PER_HOUR
-        text = (
-            f"identification ({ident.signal} excitation): ARX{ident.selected.label} on the "
-            f"plant's {period + self.warmup_hours:g} h"
-        )
+        whole = period + self.warmup_hours
+        data = min(whole, EXPERIMENT_MAX_HOURS)  # a long run's experiment: its first 14 days
+        text = f"identification ({ident.signal} excitation): ARX{ident.selected.label} on the "
+        text += f"plant's {whole:g} h" if data >= whole else f"plant's first {data:g} h"
         if self.warmup_hours:
-            text += f", the {self.warmup_hours:g} h warm-up and the {period:g} h period"
+            text += (
+                f", the {self.warmup_hours:g} h warm-up and the {period:g} h period"
+                if data >= whole
+                else f", the {self.warmup_hours:g} h warm-up and the period's first "
+                f"{data - self.warmup_hours:g} h"
+            )
         scenario = self.scenario
         default = Scenario(warmup_hours=scenario.warmup_hours)
         if scenario.plant_fingerprint() == default.plant_fingerprint() and self.warmup_hours:
