@@ -201,9 +201,9 @@ def plot_weekly_savings(savings, reference: str, ax=None):
                 far = values[beyond].min() if side == "below" else values[beyond].max()
                 a.annotate(
                     f"{'▼' if side == 'below' else '▲'} {int(beyond.sum())} more\nto {far:.0f} %",
-                    (i, edge), xytext=(0, 3 if va == "bottom" else -3),
-                    textcoords="offset points", ha="center", va=va, fontsize="x-small",
-                    color="0.3",
+                    (i + 0.06, edge), xytext=(0, 3 if va == "bottom" else -3),  # beside fliers
+                    textcoords="offset points", ha="left", va=va, fontsize="x-small",
+                    color="0.3", bbox={"fc": "white", "ec": "none", "alpha": 0.85, "pad": 1.0},
                 )  # fmt: skip
     a.axhline(0.0, color="k", lw=0.8)
     a.set_ylabel(f"weekly saving vs {reference} [%]")
