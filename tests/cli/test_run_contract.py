@@ -352,7 +352,7 @@ def test_example_campaign_starts_with_controllers_and_forecasts_mixed():
 # --- simulate --controller: the benchmark's KPIs ----------------------------------------
 
 
-def test_simulate_controller_reports_the_benchmark_kpis(tmp_path):
+def test_simulate_controller_reports_the_benchmark_kpis(tmp_path, capsys):
     from hvaclab.bench.kpis import KPI_UNITS, kpis, short_cycling
     from hvaclab.comfort import default_band
 
@@ -369,6 +369,42 @@ def test_simulate_controller_reports_the_benchmark_kpis(tmp_path):
     expected = short_cycling(again.compressor_starts, 12.0, "on-off")
     assert summary["warnings"] == ([expected] if expected else [])
     assert summary["provenance"]["controllers"]["on-off"]["hysteresis"] == 1.0
+    # The table prints each quantity once: the seasonal COP is the KPIs' cop_mean.
+    assert capsys.readouterr().out.count("COP") == 1
+    assert summary["cop_seasonal"] == pytest.approx(summary["kpis"]["cop_mean"], rel=1e-12)
+
+
+@pytest.mark.xdist_group("default_benchmark")  # its readers on one worker: it runs once
+def test_simulate_controller_is_the_benchmarks_run(default_benchmark, tmp_path):
+    # The benchmark's default case (the bundled 48 h after its 24 h warm-up): simulate's
+    # default warm-up is the benchmark's, so the same controller gives the same numbers.
+    from hvaclab.bench.kpis import TIMING_KPIS
+
+    out = tmp_path / "o"
+    assert main(["simulate", "--controller", "mpc", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["warmup"] == {"hours": 24.0, "weather": "first day repeated"}
+    bench = default_benchmark.kpis["mpc"].to_dict()
+    for key, value in bench.items():
+        if key in TIMING_KPIS:
+            continue
+        # The same run in the same process type: equal to rounding (1e-9 relative).
+        assert summary["kpis"][key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+    test = default_benchmark.test_run("mpc").plant.summary()
+    assert summary["energy_elec"] == pytest.approx(test["energy_elec"], rel=1e-9)
+    # Without the warm-up (--warmup 0) the run starts cold: other numbers.
+    cold = tmp_path / "cold"
+    assert main(["simulate", "--controller", "mpc", "--warmup", "0", "--out", str(cold)]) == 0
+    summary0 = json.loads((cold / "summary.json").read_text())
+    assert summary0["warmup"]["hours"] == 0.0
+    assert abs(summary0["kpis"]["discomfort"] - bench["discomfort"]) > 1.0
+
+
+def test_an_open_loop_run_has_no_warmup(tmp_path, capsys):
+    args = ["simulate", "--speed", "0.5", "--hours", "2", "--warmup", "24", "--out", str(tmp_path)]
+    assert main(args) == EXIT_BAD_INPUT
+    assert "--warmup needs --controller" in capsys.readouterr().err
+    assert main([*args[:-4], "--warmup", "0", "--out", str(tmp_path)]) == 0
 
 
 def test_short_cycling_warns_above_the_documented_rate():
@@ -380,19 +416,27 @@ def test_short_cycling_warns_above_the_documented_rate():
     assert short_cycling(limit + 1, 48.0) is None  # a rate per day, not a count
 
 
-def test_library_warnings_stay_out_of_normal_output(capsys):
+def test_library_warnings_stay_out_of_normal_output(capsys, tmp_path):
+    import hvaclab.cli.run
     from hvaclab.cli.common import _quiet_libraries
 
+    # The README's set-up: a clone named hvaclab with its .venv inside, so every library's
+    # path has a folder named hvaclab; the filter goes by the package's own folder.
+    venv = tmp_path / "hvaclab" / ".venv" / "lib" / "python3.11" / "site-packages"
+    library = venv / "distributed" / "node.py"
+    library.parent.mkdir(parents=True)
+    library.write_text("")
     with _quiet_libraries():
         warnings.warn_explicit(
             "Port 8787 is already in use", UserWarning, "/x/distributed/node.py", 1
         )
+        warnings.warn_explicit("a library inside the clone", UserWarning, str(library), 1)
         warnings.warn_explicit(
-            "a warning of hvaclab's own", UserWarning, "/x/hvaclab/cli/run.py", 1
+            "a warning of hvaclab's own", UserWarning, hvaclab.cli.run.__file__, 1
         )
     err = capsys.readouterr().err
-    assert "8787" not in err
-    assert "warning: a warning of hvaclab's own" in err
+    assert "8787" not in err and "inside the clone" not in err
+    assert err == "warning: a warning of hvaclab's own\n"
 
 
 # --- 130: a real SIGINT, every command ---------------------------------------------------

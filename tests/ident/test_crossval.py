@@ -103,3 +103,16 @@ def test_the_choice_falls_back_to_stable_on_the_estimation_part_with_a_warning(r
     with pytest.warns(RuntimeWarning, match="no structure stays stable"):
         choice = select_structure(table, criterion="fit_cv")
     assert choice["selected"] == ArxStructure(2, 2, 1, (1, 1))
+
+
+def test_a_short_record_is_cross_validated_in_the_blocks_it_holds():
+    # A benchmark of a few hours gives a short record: the default folds shrink to what it
+    # holds (here 36 samples: 4 blocks of 9).
+    from hvaclab import design
+    from hvaclab.ident.crossval import MIN_BLOCK
+    from hvaclab.ident.pipeline import identify
+    from hvaclab.plant.plant import Plant
+
+    data = design.run_excitation(Plant(), "steps", power_average=True)
+    short = identify(data.iloc[30:66], signal="steps")  # a step at sample 36
+    assert short.meta()["selection"]["folds"] == 36 // MIN_BLOCK == 4

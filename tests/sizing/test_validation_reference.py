@@ -179,17 +179,19 @@ def test_plant_vs_reference_errors_are_finite_and_reported(comparison, capsys):
     assert comparison["scale_factor"] == pytest.approx(
         comparison["rated_capacity"] / HEAT_PUMP_VSAS.capacities[-1]
     )
-    with capsys.disabled():
-        print("\nplant vs EnergyPlus HeatPumpVSAS reference, 27 °C / 19 °C wet bulb indoors")
-        print(" T_out  u    Q plant/ref [W]   err   P plant/ref [W]  err   COP plant/ref  err")
-        for r in rows:
-            p, q, e = r["plant"], r["reference"], r["error_pct"]
-            print(
-                f"{r['temp_out']:5.0f} {r['command']:5.2f} {p['capacity']:8.0f} /"
-                f"{q['capacity']:6.0f} {e['capacity']:+6.1f}% {p['power']:6.0f} /"
-                f"{q['power']:5.0f} {e['power']:+6.1f}% {p['cop']:6.2f} /{q['cop']:5.2f}"
-                f" {e['cop']:+6.1f}%"
-            )
+    # The table is printed into the test's captured output (pytest -rP shows it, a failure
+    # shows it), not into pytest's progress line.
+    print("\nplant vs EnergyPlus HeatPumpVSAS reference, 27 °C / 19 °C wet bulb indoors")
+    print(" T_out  u    Q plant/ref [W]   err   P plant/ref [W]  err   COP plant/ref  err")
+    for r in rows:
+        p, q, e = r["plant"], r["reference"], r["error_pct"]
+        print(
+            f"{r['temp_out']:5.0f} {r['command']:5.2f} {p['capacity']:8.0f} /"
+            f"{q['capacity']:6.0f} {e['capacity']:+6.1f}% {p['power']:6.0f} /"
+            f"{q['power']:5.0f} {e['power']:+6.1f}% {p['cop']:6.2f} /{q['cop']:5.2f}"
+            f" {e['cop']:+6.1f}%"
+        )
+    assert "plant vs EnergyPlus" in capsys.readouterr().out
     for r in rows:
         for key in seer.REFERENCE_COMPARED:
             assert math.isfinite(r["error_pct"][key]), (r["temp_out"], r["command"], key)
@@ -314,6 +316,14 @@ def test_seer_rejects_bad_input(kwargs):
 def test_validate_writes_the_reference_and_seer(validate_run):
     tmp_path, printed = validate_run
     assert "EnergyPlus" in printed and "SEER" in printed and "EER" in printed
+    # Both tables compare in one order: the plant first, then what it is compared with.
+    assert "plant / ASHPC [kW], plant vs ASHPC [%]" in printed
+    assert "plant / reference, plant vs reference [%]" in " ".join(printed.split())
+    first = json.loads((tmp_path / "validation.json").read_text())["points"][0]
+    cooling = (
+        f"{first['plant']['power_cool'] / 1e3:.2f} / {first['ashpc']['power_cool'] / 1e3:.2f}"
+    )
+    assert cooling in printed
     data = json.loads((tmp_path / "validation.json").read_text())
     assert data["points"]  # the ASHPC table is still there
     assert len(data["reference"]["rows"]) == len(seer.REFERENCE_POINTS)

@@ -28,6 +28,7 @@ from hvaclab.control import reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
 from hvaclab.design import Design, cached_design, identification, plant_fingerprint
 from hvaclab.design.builder import remember
+from hvaclab.design.experiments import MAX_HOURS as EXPERIMENT_MAX_HOURS
 from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
 from hvaclab.errors import ConfigError
 from hvaclab.home.home import Home
@@ -122,6 +123,37 @@ class BenchmarkResult:
         """The period (the scenario's weather)."""
         return self.scenario.weather
 
+    def identification_note(self) -> str:
+        """
+        The study's identification in one line: its structure and the data it ran on.
+
+        Beside what ``hvaclab identify`` runs on, since the two differ: the benchmark
+        identifies on its plant, warm-up included.
+
+        Returns
+        -------
+        str
+            E.g. ``"identification (steps excitation): ARX(3,3,0) on the plant's 48 h after
+            its 24 h warm-up (run, not recorded); hvaclab identify runs on the bundled 48 h
+            without it (--warmup 24: this one)"``.
+        """
+        ident = self.identification
+        period = self.weather.duration / SECONDS_PER_HOUR
+        data = min(period, EXPERIMENT_MAX_HOURS)  # a long run's experiment: its first 14 days
+        text = f"identification ({ident.signal} excitation): ARX{ident.selected.label} on the "
+        text += f"plant's {period:g} h" if data >= period else f"plant's first {data:g} h"
+        if self.warmup_hours:
+            text += f" after its {self.warmup_hours:g} h warm-up (run, not recorded)"
+        scenario = self.scenario
+        default = Scenario(warmup_hours=scenario.warmup_hours)
+        if scenario.plant_fingerprint() == default.plant_fingerprint() and self.warmup_hours:
+            # hvaclab identify's plant: the bundled 48 h, with --warmup before it.
+            text += (
+                f"; hvaclab identify runs on the bundled 48 h without it (--warmup "
+                f"{self.warmup_hours:g}: this one)"
+            )
+        return text
+
     @property
     def band(self) -> ComfortBand:
         """The comfort band of the KPIs."""
@@ -188,15 +220,21 @@ class BenchmarkResult:
         """The KPI table as a DataFrame (:meth:`kpi_frame`)."""
         return self.kpi_frame()
 
-    def plot(self, ax=None):
-        """Energy against discomfort of every controller; returns the Figure.
+    def plot(self, ax=None, max_discomfort: float = ACCEPTABLE_DISCOMFORT):
+        """The benchmark's comparison figure: temperatures, energy and discomfort per controller.
 
-        This is the benchmark's comparison figure.
+        As the verdict counts them (the recommended controller and the limit of
+        ``max_discomfort`` per 48 h marked); returns the Axes
+        (:func:`hvaclab.report.figures.plot_comparison`).
         """
         from hvaclab.report.figures import plot_comparison
 
         tests = {cid: self.test_run(cid) for cid in self.runs}
-        return plot_comparison(tests, self.kpi_table(), STUDY_SETPOINT, ax=ax)
+        limit = self.comfort_limit(max_discomfort)
+        return plot_comparison(
+            tests, self.kpi_table(), STUDY_SETPOINT, ax=ax, band=self.band,
+            recommended=recommend(self.kpi_table(), limit), limit=limit,
+        )  # fmt: skip
 
     def test_run(self, cid: str) -> ClosedLoopResult:
         """A controller's run over the test window (the warm-up left out, times from its start)."""

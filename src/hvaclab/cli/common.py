@@ -4,7 +4,8 @@ What every ``hvaclab`` command shares: the app, the exit contract, the output fo
 The exit contract is :func:`main`; the commands also share the console and the run's command line
 and start time.
 
-Only typer and the standard library are imported here, so that ``hvaclab --help`` stays fast.
+Only typer, the standard library and :mod:`hvaclab.progress` (standard library itself until a
+step is shown) are imported here, so that ``hvaclab --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from typing import Annotated
 
 import typer
 
-from hvaclab import __version__
+from hvaclab import progress
 from hvaclab.errors import ConfigError, HvaclabError
 
 #: Exit status of a success.
@@ -50,6 +51,8 @@ app = typer.Typer(
 
 def _version(value: bool):
     if value:
+        from hvaclab import __version__
+
         print(f"hvaclab {__version__}")
         raise typer.Exit()
 
@@ -70,6 +73,7 @@ def _root(
     """A virtual lab for residential HVAC control."""
     if verbose:
         _verbose_logging()
+        progress.configure(verbose=True)
 
 
 def started() -> float:
@@ -190,6 +194,24 @@ def model_design(path: Path, controller_id: str):
     return model_file_design(path, controller_id)
 
 
+def repeated_year_warning(source, period) -> None:
+    """Say so when a period repeats its weather's year (``--repeat-weather``).
+
+    Parameters
+    ----------
+    source : hvaclab.weather.Weather
+        The weather file's data.
+    period : hvaclab.weather.Weather
+        The period cut from it.
+    """
+    if source.is_full_year and period.duration > len(source.data) * source.spacing:
+        print(
+            f"warning: the {period.duration / 86400:g}-day period repeats the year of "
+            f"{source.name} (--repeat-weather)",
+            file=sys.stderr,
+        )
+
+
 def need_pymodbus(command: str) -> None:
     """A missing extra is bad input: one ``error:`` line naming what to install.
 
@@ -241,9 +263,36 @@ def split_list(text: str, option: str) -> tuple[str, ...]:
     return items
 
 
+#: The folder of the hvaclab package: a warning issued by a module in it is hvaclab's own.
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def _own_warning(filename: str) -> bool:
+    """
+    Whether a warning was issued by one of hvaclab's modules (not a library's).
+
+    Decided by the module's file lying in the hvaclab package's folder, not by a folder named
+    ``hvaclab`` on its path: a clone named ``hvaclab`` with its ``.venv`` inside holds every
+    library under such a folder.
+
+    Parameters
+    ----------
+    filename : str
+        The file :func:`warnings.showwarning` names.
+
+    Returns
+    -------
+    bool
+    """
+    try:
+        return Path(str(filename)).resolve().is_relative_to(_PACKAGE)
+    except (OSError, ValueError):  # not a path (e.g. "<string>")
+        return False
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Print hvaclab's warnings as ``warning: ...`` lines, log libraries' (``--verbose``)."""
-    if "hvaclab" in Path(str(filename)).parts:
+    if _own_warning(filename):
         print(f"warning: {message}", file=sys.stderr)
         return
     text = warnings.formatwarning(message, category, filename, lineno, line).strip()
@@ -308,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
     _one_blas_thread()
     RUN.update(command_line=shlex.join(["hvaclab", *args]), started=time.perf_counter())
     try:
-        with _quiet_libraries():
+        with _quiet_libraries(), progress.session():
             status = _invoke(args)
     except KeyboardInterrupt:  # outside the command (typer turns those inside into 130)
         status = EXIT_INTERRUPTED

@@ -9,8 +9,16 @@ from typing import Annotated
 
 import typer
 
-from hvaclab import __version__
-from hvaclab.cli.common import RUN, log, make_console, model_design, open_output, out_path, started
+from hvaclab.cli.common import (
+    RUN,
+    log,
+    make_console,
+    model_design,
+    open_output,
+    out_path,
+    repeated_year_warning,
+    started,
+)
 
 
 def simulate(
@@ -55,12 +63,13 @@ def simulate(
         ),
     ] = None,
     warmup: Annotated[
-        float,
+        float | None,
         typer.Option(
             help="Warm-up before the period [h], run with the controller, outside the "
-            "outputs and KPIs (the benchmark's is 24)."
+            "outputs and KPIs (default 24, the benchmark's: the same controller gives the "
+            "benchmark's numbers; 0 for none)."
         ),
-    ] = 0.0,
+    ] = None,
     config: Annotated[
         Path | None,
         typer.Option(help="TOML with [house] and [heat_pump] (the benchmark's --config format)."),
@@ -72,8 +81,20 @@ def simulate(
             "heating maps are built on first use)."
         ),
     ] = "cool",
+    repeat_weather: Annotated[
+        bool,
+        typer.Option(
+            help="Let a period longer than the weather's year repeat it (without it, an error)."
+        ),
+    ] = False,
     list_controllers: Annotated[
-        bool, typer.Option("--list", help="List the controller ids and exit.")
+        bool,
+        typer.Option(
+            "--list",
+            help="List the controller ids and exit.",
+            is_eager=True,
+            callback=lambda value: _list_and_exit(value),
+        ),
     ] = False,
 ):
     """One run of the plant, open loop (--speed, --speed-profile) or closed loop (--controller).
@@ -81,26 +102,25 @@ def simulate(
     An open-loop run cools or heats (--mode); a closed-loop run cools.
 
     A model-based controller is designed on the simulated plant (its weather period, house and
-    unit) unless --model is given. A closed-loop run reports the benchmark's KPIs. Writes
-    timeseries.csv, summary.json and simulate.png to --out.
+    unit) unless --model is given. A closed-loop run starts with the benchmark's warm-up and
+    reports the benchmark's KPIs. Writes timeseries.csv, summary.json and simulate.png to --out.
     """
-    from hvaclab import io
+    if list_controllers:  # before the run's imports: the registry alone is quick
+        _print_controllers()
+        return
+    from hvaclab import __version__, io, progress
     from hvaclab.bench.case import run_case
     from hvaclab.bench.kpis import KPI_UNITS, short_cycling
     from hvaclab.bench.provenance import model_order, provenance
     from hvaclab.comfort import comfort_definition, default_band
-    from hvaclab.control import registered
     from hvaclab.errors import CommandError
     from hvaclab.plant.plant import check_command
     from hvaclab.ranges import check_step
     from hvaclab.sim.forecast import ForecastSpec
-    from hvaclab.sim.scenario import Scenario
+    from hvaclab.sim.scenario import WARMUP_HOURS, Scenario
     from hvaclab.units import SECONDS_PER_HOUR
     from hvaclab.weather import load_weather
 
-    if list_controllers:
-        print("\n".join(registered()))
-        return
     given = [v is not None for v in (speed, speed_profile, controller)]
     if sum(given) != 1:
         raise CommandError("give exactly one of --speed, --speed-profile and --controller")
@@ -109,7 +129,8 @@ def simulate(
     if speed is not None:
         check_command(speed)
     profile = io.read_command_profile(speed_profile) if speed_profile is not None else None
-    wx = load_weather(weather, start=start, hours=48.0 if hours is None else hours)
+    source = load_weather(weather)
+    wx = source.select(start, 48.0 if hours is None else hours, repeat=repeat_weather)
     check_step(dt, wx.duration)
     band = comfort_definition(comfort) if comfort is not None else default_band()
     if model is not None and controller is None:
@@ -120,6 +141,8 @@ def simulate(
         raise CommandError("--mode heat is for an open-loop run (--speed, --speed-profile)")
     if warmup and controller is None:
         raise CommandError("--warmup needs --controller (an open-loop run has no warm-up)")
+    if warmup is None:  # the benchmark's, so that a controller's numbers are the benchmark's
+        warmup = WARMUP_HOURS if controller is not None else 0.0
     loaded = model_design(model, controller) if model is not None and controller else None
     unit: dict = {}
     if config is not None:
@@ -129,7 +152,7 @@ def simulate(
         unit = {"house": cfg.house, "heat_pump": cfg.heat_pump}
     scenario = Scenario(
         wx, band=band, dt=dt, warmup_hours=warmup, forecast=ForecastSpec.parse(forecast),
-        seed=seed, warmup_source=load_weather(weather) if warmup else None, **unit,
+        seed=seed, warmup_source=source, **unit,
     )  # fmt: skip
     _ = scenario.warmup_weather  # the warm-up's weather, checked before any work
     if mode == "heat":
@@ -137,10 +160,17 @@ def simulate(
 
         mode_code(mode, scenario.heat_pump)  # a cooling-only unit cannot heat
     output = open_output(out_dir, "simulate")
-    with contextlib.closing(output):
+    repeated_year_warning(source, wx)
+    hours_run = wx.duration / SECONDS_PER_HOUR
+    doing = (
+        f"simulate: {controller}, {hours_run:g} h after a {warmup:g} h warm-up"
+        if controller is not None
+        else f"simulate: the plant open loop, {hours_run:g} h"
+    )
+    with contextlib.closing(output), progress.task(doing):
         t0 = time.perf_counter()
         plant = scenario.plant()
-        log.info("simulate: %g h at %g s steps started", wx.duration / SECONDS_PER_HOUR, dt)
+        log.info("simulate: %g h at %g s steps started", hours_run, dt)
         settings: dict = {}
         models: dict = {}
         warning = None
@@ -202,6 +232,26 @@ def simulate(
     _print_summary(summary, out_dir)
 
 
+def _list_and_exit(value: bool) -> None:
+    """``--list`` as an eager option: answered before the other options are converted.
+
+    typer converts the others with pydantic, whose import alone takes longer than the list.
+    """
+    if value:
+        _print_controllers()
+        raise typer.Exit()
+
+
+def _print_controllers() -> None:
+    """``--list``: each registered id and its one-line summary."""
+    from hvaclab.control.registry import specs
+
+    known = specs()
+    width = max((len(s.id) for s in known), default=0)
+    for s in known:
+        print(f"{s.id:<{width}}  {s.summary}".rstrip())
+
+
 def _print_summary(summary: dict, out_dir: Path) -> None:
     from rich.table import Table
     from rich.text import Text
@@ -260,7 +310,6 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
             ("time in band [%]", f"{k['time_in_band']:.1f}"),
             ("worst violation [K]", f"{k['violation_max']:.2f}"),
             ("peak 15 min [kW]", f"{k['power_elec_peak_15min']:.2f}"),
-            ("COP [-]", f"{k['cop_mean']:.2f}"),
             ("heat stored over the period [kWh th]", f"{k['heat_stored_change']:+.2f}"),
             ("controller step p99 [us]", f"{k['solve_time_us_p99']:.0f}"),
         ]

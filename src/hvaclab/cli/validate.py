@@ -33,7 +33,10 @@ def validate(
     extra = [unit for path in source or [] for unit in sources.load_source(path)]  # checked first
     out_dir = out_path(out, "validate")
     output = open_output(out_dir, "validate")
-    with contextlib.closing(output):
+    from hvaclab import progress
+
+    doing = "validate: the plant beside ASHPC and the reference, SEER, figure"
+    with contextlib.closing(output), progress.task(doing):
         data = _validate_files(output)
         heating = _sources_files(output, extra)
         output.commit()
@@ -116,14 +119,15 @@ def _print_validation(out_dir: Path, wall: float, rows, comparison, rating) -> N
     from rich.table import Table
     from rich.text import Text
 
-    table = Table(title=Text("hvaclab validate: ASHPC / plant [kW], plant vs ASHPC [%]"))
+    # Every table: the plant first, then what it is compared with, then the plant's difference.
+    table = Table(title=Text("hvaclab validate: plant / ASHPC [kW], plant vs ASHPC [%]"))
     for name in ("T_out °C", "u", "cooling", "compressor", "condenser"):
         table.add_column(Text(name), justify="right")
     for row in rows:
         a, p, e = row["ashpc"], row["plant"], row["error_pct"]
         cells = [f"{row['temp_out']:g}", f"{row['speed']:g}" + (" *" if row["warning"] else "")]
         cells += [
-            f"{a[k] / 1e3:.2f} / {p[k] / 1e3:.2f} {e[k]:+.1f}%"
+            f"{p[k] / 1e3:.2f} / {a[k] / 1e3:.2f} {e[k]:+.1f}%"
             for k in ("power_cool", "power_comp", "power_cond")
         ]
         table.add_row(*(Text(c) for c in cells))
@@ -187,7 +191,7 @@ def _print_sources(rows, spread, heating, scops, degradation, own_seer) -> None:
     table = Table(
         title=Text(
             "independent units (NEEP data, AHRI basis: net capacity, whole unit): COP over the "
-            "unit's rated COP at the same capacity ratio, source / plant"
+            "unit's rated COP at the same capacity ratio, plant / source, plant minus source"
         )
     )
     for name in ("mode", "T_out °C", "unit", "speed", "capacity ratio", "COP ratio", "COP"):
@@ -197,8 +201,8 @@ def _print_sources(rows, spread, heating, scops, degradation, own_seer) -> None:
         table.add_row(
             Text(r["mode"]), Text(f"{r['temp_out']:.1f}"), Text(r["unit"]), Text(r["speed"]),
             Text(f"{r['capacity_ratio']:.2f}{mark}"),
-            Text(f"{r['cop_ratio']:.2f} / {r['plant_cop_ratio']:.2f} {r['residual']:+.2f}"),
-            Text(f"{r['cop']:.2f} / {r['plant_cop']:.2f}"),
+            Text(f"{r['plant_cop_ratio']:.2f} / {r['cop_ratio']:.2f} {r['residual']:+.2f}"),
+            Text(f"{r['plant_cop']:.2f} / {r['cop']:.2f}"),
         )  # fmt: skip
     console.print(table)
     console.print(

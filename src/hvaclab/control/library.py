@@ -1,21 +1,26 @@
-"""The built-in controllers, registered by id (importing this module registers them)."""
+"""
+The built-in controllers, registered by id (importing this module registers them).
+
+The registry imports it on its first question (:func:`hvaclab.control.registered`, ...). It
+imports no numpy: the MPCs' modules (numpy, DAQP, numba kernels) are imported when an MPC is
+built, so that ``hvaclab simulate --list`` and a benchmark's settings check stay quick.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import inspect
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.control.base import Controller
 from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI, GradientShutdown, OnOff
-from hvaclab.control.dayahead import DayAheadLP, make_dayahead
-from hvaclab.control.economic import EconomicSettings, make_economic
-from hvaclab.control.mpc import MPC, MpcSettings
-from hvaclab.control.precool import PreCool
 from hvaclab.control.registry import ControllerSpec, register
-from hvaclab.control.stochastic import StochasticSettings, make_stochastic
-from hvaclab.model.statespace import StateSpaceModel
+from hvaclab.control.settings import EconomicSettings, MpcSettings
+
+if TYPE_CHECKING:
+    from hvaclab.control.economic import EconomicModels
+    from hvaclab.control.mpc import MPC
+    from hvaclab.model.statespace import StateSpaceModel
 
 
 def _pi_variable(
@@ -51,6 +56,8 @@ _MPC_SETTINGS = (*(f.name for f in dataclasses.fields(MpcSettings)), "command_mi
 
 
 def _mpc(model: StateSpaceModel, command_min: float | None = None, **settings: Any) -> MPC:
+    from hvaclab.control.mpc import MPC  # numpy, DAQP and numba: imported when built
+
     if command_min is not None:
         settings.setdefault("mv_min", command_min)
     return MPC(model, MpcSettings(**settings))
@@ -61,6 +68,52 @@ def _mpc_gradient(
 ) -> Controller:
     band = settings.get("band")
     return GradientShutdown(_mpc(model, command_min, **settings), delta=delta, band=band)
+
+
+def _economic(models: EconomicModels, **settings: Any) -> Controller:
+    from hvaclab.control.economic import make_economic  # numpy, DAQP, numba: when built
+
+    return make_economic(models, **settings)
+
+
+def _precool(**settings: Any) -> Controller:
+    from hvaclab.control.precool import PreCool  # numpy and the home's forecast: when built
+
+    return PreCool(**settings)
+
+
+def _dayahead(models: EconomicModels, **settings: Any) -> Controller:
+    from hvaclab.control.dayahead import make_dayahead  # scipy's HiGHS: when built
+
+    return make_dayahead(models, **settings)
+
+
+def _stochastic(models: EconomicModels, **settings: Any) -> Controller:
+    from hvaclab.control.stochastic import make_stochastic
+
+    return make_stochastic(models, **settings)
+
+
+def _stochastic_check(settings: Any) -> None:
+    from hvaclab.control.stochastic import StochasticSettings
+
+    _settings_check(StochasticSettings)(settings)
+
+
+#: The settings of the controllers whose modules are imported when built: their build
+#: functions' keyword parameters and settings fields (tests/control compares them).
+PRECOOL_SETTINGS = (
+    "setpoint", "hysteresis", "kp", "ti", "sample_time", "command_min", "band", "shift",
+    "precool_hours", "lookahead_hours", "threshold", "pv_surplus", "shed_tolerance", "mode",
+)  # fmt: skip
+DAYAHEAD_SETTINGS = (
+    "plan_hours", "replan_hours", "sample_time", "hysteresis", "kp", "ti", "margin",
+    "discomfort_price", "band", "command_min", "objective",
+)  # fmt: skip
+STOCHASTIC_SETTINGS = (
+    *(f.name for f in dataclasses.fields(EconomicSettings)),
+    "scenarios", "probability", "error_rmse", "error_correlation_time",
+)  # fmt: skip
 
 
 def _settings_check(cls: type) -> Any:
@@ -144,7 +197,7 @@ register(
 register(
     ControllerSpec(
         "mpc-economic",
-        make_economic,
+        _economic,
         design="economic_models",
         forecast=True,
         cost=2.0,
@@ -156,36 +209,35 @@ register(
 register(
     ControllerSpec(
         "tou-precool",
-        PreCool,
+        _precool,
         forecast=True,
         extra=True,
+        settings=PRECOOL_SETTINGS,
         summary="rule-based baseline: a PI that pre-cools before expensive hours and on PV",
     )
 )
 register(
     ControllerSpec(
         "lp-dayahead",
-        make_dayahead,
+        _dayahead,
         design="economic_models",
         forecast=True,
         extra=True,
         cost=1.5,
-        settings=tuple(
-            name for name in inspect.signature(DayAheadLP).parameters if name != "models"
-        ),
+        settings=DAYAHEAD_SETTINGS,
         summary="day-ahead LP scheduler (HiGHS, EMHASS-like) whose plan a PI tracks",
     )
 )
 register(
     ControllerSpec(
         "mpc-stochastic",
-        make_stochastic,
+        _stochastic,
         design="economic_models",
         forecast=True,
         extra=True,
         cost=3.0,
-        settings=tuple(f.name for f in dataclasses.fields(StochasticSettings)),
-        validate=_settings_check(StochasticSettings),
+        settings=STOCHASTIC_SETTINGS,
+        validate=_stochastic_check,
         summary="scenario-based stochastic MPC: comfort kept over sampled forecast errors",
     )
 )

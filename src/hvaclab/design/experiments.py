@@ -12,6 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from hvaclab import progress
 from hvaclab.errors import ConfigError
 from hvaclab.ident.excitation import OUTPUTS, excitation
 from hvaclab.ident.pipeline import IdentificationResult, identify
@@ -188,8 +189,9 @@ def identification(
     -------
     IdentificationResult
     """
-    data = run_excitation(
-        plant, signal, sample_time, seed=seed, power_average=power_average, mode=mode,
-        outputs=outputs, warmup=warmup,
-    )  # fmt: skip
-    return identify(data, signal=signal, outputs=outputs, **options)
+    with progress.task(f"identification: {signal} excitation run and the ARX order search"):
+        data = run_excitation(
+            plant, signal, sample_time, seed=seed, power_average=power_average, mode=mode,
+            outputs=outputs, warmup=warmup,
+        )  # fmt: skip
+        return identify(data, signal=signal, outputs=outputs, **options)

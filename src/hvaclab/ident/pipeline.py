@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.ident.arx import ArxModel
-from hvaclab.ident.crossval import add_cross_validation
+from hvaclab.ident.crossval import MIN_BLOCK, add_cross_validation
 from hvaclab.ident.excitation import INPUTS, OUTPUTS
 from hvaclab.ident.search import ArxStructure, order_search, select_structure, structure_rows
 from hvaclab.ident.statespace import stack_models
@@ -184,7 +184,10 @@ def identify(
         estimator=estimator,
     )
     if folds is None:
-        folds = DEFAULT_FOLDS if estimator == "arx" else 0
+        # A record too short for the default blocks (a few hours' benchmark) is cross-validated
+        # in as many as it holds, or chosen on its test part below two.
+        fitting = len(data) // MIN_BLOCK
+        folds = min(DEFAULT_FOLDS, fitting) if estimator == "arx" and fitting >= 2 else 0
     if folds:
         table = add_cross_validation(table, ys, inputs, folds=folds, estimator=estimator)
     choice = select_structure(

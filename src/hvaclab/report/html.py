@@ -59,12 +59,14 @@ img { max-width: 100%; height: auto; border: 1px solid #eee; margin: 0.4em 0; }
 
 
 def _fmt(value, digits=2) -> str:
+    """A table cell: the same decimals for every value of a column, whatever its size.
+
+    A season's 1054.53 kWh beside 738.59 kWh, not "1,055" beside "738.59".
+    """
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "&ndash;"
     if isinstance(value, int) and not isinstance(value, bool):  # counts stay whole
-        return f"{value:,d}"
-    if abs(value) >= 1000:
-        return f"{value:,.0f}"
+        return f"{value:d}"
     return f"{value:.{digits}f}"
 
 
@@ -74,20 +76,25 @@ def _img(png: bytes, alt: str) -> str:
 
 
 def _saving(kpi_table, cid, reference) -> float | None:
+    """The saving against ``reference``: ``100 (1 - E / E_reference)`` [%], positive = less.
+
+    The sign of every saving hvaclab reports (a sweep's, a season's weekly, the sensitivity's);
+    on the energy the ranking counts.
+    """
     if reference not in kpi_table:
         return None
     ref = ranking_energy(kpi_table[reference])
-    return 100.0 * (ranking_energy(kpi_table[cid]) - ref) / ref if ref > 0 else None
+    return 100.0 * (1.0 - ranking_energy(kpi_table[cid]) / ref) if ref > 0 else None
 
 
-def _compared(change_pct: float, noun: str, other: str) -> str:
-    """A relative energy change in words.
+def _compared(saving_pct: float, noun: str, other: str) -> str:
+    """A saving in words.
 
     ``17 % less energy than X``, ``4 % more than X``, ``about as much as X``.
     """
-    if round(change_pct) == 0:
+    if round(saving_pct) == 0:
         return f"about as much {noun}as {other}"
-    return f"{abs(change_pct):.0f} % {'less' if change_pct < 0 else 'more'} {noun}than {other}"
+    return f"{abs(saving_pct):.0f} % {'less' if saving_pct > 0 else 'more'} {noun}than {other}"
 
 
 def render_report(
@@ -230,14 +237,16 @@ def render_report(
         )
     parts += [
         "<h2>Energy against the baselines</h2>",
-        "<p>Change of electrical energy, in percent (negative = saving). A saving against PI + "
+        "<p>Saving of electrical energy (end-state corrected), in percent: positive is less "
+        "energy, as in the sweeps' and the season's savings. A saving against PI + "
         "hysteresis splits exactly into the electricity PI + hysteresis would have spent on the "
         "cooling the controller did not deliver (<i>delivered less</i>, paid in a warmer house "
         "or heat left in its mass) and what the controller saved on what it did deliver by "
         "running at a better COP (<i>better COP</i>: slower, at part load), both in percent of "
         "PI + hysteresis's energy.</p>",
-        "<table><tr><th>controller</th><th>vs On-Off [%]</th><th>vs PI + hysteresis [%]</th>"
-        "<th>saving: delivered less [%]</th><th>saving: better COP [%]</th></tr>",
+        "<table><tr><th>controller</th><th>saving vs On-Off [%]</th>"
+        "<th>saving vs PI + hysteresis [%]</th><th>saving: delivered less [%]</th>"
+        "<th>saving: better COP [%]</th></tr>",
         *rows,
         "</table>",
     ]
@@ -278,8 +287,8 @@ def render_report(
         "<h2>Figures</h2>",
         _img(figures["comparison"], "comparison of the controllers"),
         _img(figures["weather"], "outdoor temperature and irradiance"),
-        f"<p>Identification ({esc(ident.signal)} excitation, the study's setting): chosen "
-        f"ARX{esc(ident.selected.label)}; simulation FIT on the test part: {fits}.</p>",
+        f"<p>{esc(_sentence(result.identification_note()))}. Simulation FIT on the test "
+        f"part: {fits}.</p>",
         _img(figures["identification"], "identification run"),
     ]
     for cid in table:
@@ -288,6 +297,11 @@ def render_report(
         parts += provenance_section(provenance)
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _sentence(text: str) -> str:
+    """``text`` with its first letter upper case (the rest as it is)."""
+    return text[:1].upper() + text[1:]
 
 
 def _limit_text(result, max_discomfort: float) -> str:
