@@ -22,6 +22,18 @@ References
 Operative temperature is ISO 13790's 0.3 air + 0.7 star node, not ISO 7730's air/mean-radiant
 weighting by air speed (pythermalcomfort's ``operative_tmp``): the 5R1C network has no mean
 radiant temperature, and its star node already mixes radiant and convective exchange.
+
+Heating season (:data:`HEATING_DEFINITIONS`, a unit that heats): each named definition has a
+winter band beside its summer one. EN 16798-1:2019 Table B.2 gives, for residential living
+spaces at about 1.0 clo and 1.2 met, the lowest operative temperature a heating system is
+designed for, I 21.0, II 20.0, III 18.0 °C (PMV -0.2, -0.5, -0.7; the same table's cooling
+maxima 25.5, 26.0, 27.0 °C are the summer bands' upper limits); annex B's ranges for the
+energy calculation cap heating at 25.0 °C in all three categories. The study has no winter
+band: its definition takes category II's heating range, 20-25 °C, read on the air temperature
+as the study reads its own. A :class:`SeasonalComfort` holds the two bands of a run that heats
+and cools; its :attr:`~SeasonalComfort.year` band (the heating band's lower limit to the
+cooling band's upper) is what such a run is scored on: too cold below the one, too warm above
+the other.
 """
 
 from __future__ import annotations
@@ -100,6 +112,118 @@ COMFORT_DEFINITIONS: dict[str, ComfortBand] = {
 }
 
 
+_EN_HEAT = (
+    "EN 16798-1:2019 Table B.2 (minimum for heating, about 1.0 clo) and annex B's heating "
+    "range (25 °C maximum), residential living spaces, category"
+)
+
+#: The heating-season band of each named definition (a unit that heats).
+HEATING_DEFINITIONS: dict[str, ComfortBand] = {
+    "study": ComfortBand(
+        20.0, 25.0, "air", "study",
+        "EN 16798-1:2019 category II's heating range read on air temperature (the study has "
+        "no winter band)",
+    ),
+    "en16798-1-i": ComfortBand(21.0, 25.0, "operative", "en16798-1-i", f"{_EN_HEAT} I"),
+    "en16798-1-ii": ComfortBand(20.0, 25.0, "operative", "en16798-1-ii", f"{_EN_HEAT} II"),
+    "en16798-1-iii": ComfortBand(18.0, 25.0, "operative", "en16798-1-iii", f"{_EN_HEAT} III"),
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SeasonalComfort:
+    """
+    The two bands of a run whose unit heats and cools.
+
+    The heating band applies to the controllers while they heat, the cooling band while they cool;
+    the run is scored on :attr:`year`.
+
+    Raises
+    ------
+    ConfigError
+        If the bands are on different temperatures, or the heating band lies above the cooling
+        band (either of its limits above the cooling band's).
+    """
+
+    heating: ComfortBand
+    """The heating-season band."""
+    cooling: ComfortBand
+    """The cooling-season band."""
+
+    def __post_init__(self) -> None:
+        for name in ("heating", "cooling"):
+            if not isinstance(getattr(self, name), ComfortBand):
+                raise ConfigError(f"the {name} band must be a ComfortBand")
+        check_season_bands(self.heating, self.cooling)
+
+    @property
+    def year(self) -> ComfortBand:
+        """The band a run that heats and cools is scored on.
+
+        From the heating band's lower limit to the cooling band's upper limit: below it too cold
+        whatever the season's clothing, above it too warm.
+        """
+        h, c = self.heating, self.cooling
+        name = h.name if h.name == c.name else ""
+        return ComfortBand(
+            h.lower, c.upper, c.basis, name,
+            f"heating {h.lower:g}-{h.upper:g} °C and cooling {c.lower:g}-{c.upper:g} °C "
+            f"({c.source or h.source or 'user-defined'})",
+        )  # fmt: skip
+
+    def band(self, mode: str) -> ComfortBand:
+        """The band of a mode (``"heat"`` or ``"cool"``)."""
+        if mode not in ("heat", "cool"):
+            raise ConfigError(f"mode {mode!r} has no band; expected 'heat' or 'cool'")
+        return self.heating if mode == "heat" else self.cooling
+
+    def to_dict(self) -> dict[str, object]:
+        """For ``kpis.json``: both bands and the year's."""
+        return {
+            "heating": self.heating.to_dict(),
+            "cooling": self.cooling.to_dict(),
+            "year": self.year.to_dict(),
+        }
+
+
+def check_season_bands(heating: ComfortBand, cooling: ComfortBand) -> None:
+    """
+    A :class:`ConfigError` unless a heating band can go with a cooling band.
+
+    Both must be on the same temperature (air or operative), and the heating band must not lie
+    above the cooling band: its lower limit at most the cooling band's lower limit, its upper
+    at most the cooling band's upper.
+    """
+    if heating.basis != cooling.basis:
+        raise ConfigError(
+            f"the heating band is on {heating.basis} temperature and the cooling band on "
+            f"{cooling.basis}: both must be on the same"
+        )
+    if heating.lower > cooling.lower or heating.upper > cooling.upper:
+        raise ConfigError(
+            f"the heating band {heating.lower:g}-{heating.upper:g} °C lies above the cooling "
+            f"band {cooling.lower:g}-{cooling.upper:g} °C; a heating band's limits must not "
+            "exceed the cooling band's"
+        )
+
+
+def heating_definition(name: str) -> ComfortBand:
+    """
+    The heating-season band of a named definition.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name; the message lists the known ones.
+    """
+    if name not in HEATING_DEFINITIONS:
+        raise ConfigError(
+            f"unknown comfort definition {name!r}; expected one of "
+            f"{', '.join(HEATING_DEFINITIONS)}"
+        )
+    return HEATING_DEFINITIONS[name]
+
+
 def comfort_definition(name: str) -> ComfortBand:
     """
     A named comfort definition.
@@ -158,15 +282,78 @@ def comfort_from_table(values: object, where: str = "[comfort]") -> ComfortBand:
             raise ConfigError(f"{where}: {exc}") from None
     if not values:
         return default_band()
-    base = default_band()
-    limits = {"lower": base.lower, "upper": base.upper}  # a limit not given: the study's
+    return _band_of_limits(values, default_band(), values.get("basis", "air"), where)
+
+
+def _band_of_limits(values: dict, base: ComfortBand, basis: object, where: str) -> ComfortBand:
+    """A band from a table's ``lower`` and ``upper`` (each defaulting to ``base``'s)."""
+    limits = {"lower": base.lower, "upper": base.upper}  # a limit not given: the base's
     for key in limits:
         value = values.get(key, limits[key])
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{where}: {key} must be a number of °C, got {value!r}")
         limits[key] = float(value)
-    basis = values.get("basis", "air")
     try:
-        return ComfortBand(limits["lower"], limits["upper"], basis)
+        return ComfortBand(limits["lower"], limits["upper"], basis)  # type: ignore[arg-type]
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+
+
+#: The season sub-tables a ``[comfort]`` table may hold (``[comfort.heating]``, ...).
+SEASON_KEYS = ("heating", "cooling")
+
+
+def seasonal_comfort_from_table(
+    values: object, where: str = "[comfort]"
+) -> tuple[ComfortBand, ComfortBand]:
+    """
+    The cooling and heating bands of a TOML ``[comfort]`` table.
+
+    ``name = "en16798-1-ii"`` gives both of a named definition (:data:`COMFORT_DEFINITIONS`,
+    :data:`HEATING_DEFINITIONS`); otherwise the cooling band is the table's own ``lower`` and
+    ``upper`` (:func:`comfort_from_table`) or its ``[comfort.cooling]`` sub-table's, the
+    heating band its ``[comfort.heating]`` sub-table's ``lower`` and ``upper`` (each defaulting
+    to the study's heating range, 20 and 25 °C), both on the table's ``basis``. Whether the two
+    go together (:func:`check_season_bands`) is checked where a run heats and cools.
+
+    Returns
+    -------
+    cooling, heating : ComfortBand
+
+    Raises
+    ------
+    ConfigError
+        Naming the table and the bad key or value.
+    """
+    if not isinstance(values, dict):
+        raise ConfigError(f"{where} must be a table")
+    seasons = {key: values[key] for key in SEASON_KEYS if key in values}
+    rest = {key: value for key, value in values.items() if key not in SEASON_KEYS}
+    if "name" in rest and seasons:
+        raise ConfigError(f"{where}: give either name or heating/cooling tables, not both")
+    if "cooling" in seasons and ({"lower", "upper"} & set(rest)):
+        raise ConfigError(f"{where}: give the cooling band's limits once (lower/upper or "
+                          "[comfort.cooling])")  # fmt: skip
+    if "cooling" in seasons:
+        rest_basis = {k: v for k, v in rest.items() if k == "basis"}
+        basis_band = comfort_from_table(rest_basis, where)  # checks the basis
+        table = _season_table(seasons["cooling"], f"{where}.cooling")
+        cooling = _band_of_limits(table, default_band(), basis_band.basis, f"{where}.cooling")
+    else:
+        cooling = comfort_from_table(rest, where)
+    if "name" in rest:
+        return cooling, heating_definition(rest["name"])
+    table = _season_table(seasons.get("heating", {}), f"{where}.heating")
+    base = HEATING_DEFINITIONS["study"]
+    if not table and cooling.basis == base.basis:
+        return cooling, base
+    return cooling, _band_of_limits(table, base, cooling.basis, f"{where}.heating")
+
+
+def _season_table(values: object, where: str) -> dict:
+    if not isinstance(values, dict):
+        raise ConfigError(f"{where} must be a table")
+    unknown = sorted(set(values) - {"lower", "upper"})
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; expected lower and upper")
+    return values

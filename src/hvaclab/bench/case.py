@@ -69,7 +69,7 @@ class CaseResult:
         """
         from hvaclab.report.figures import plot_plant_run
 
-        return plot_plant_run(self.test_run.plant, band=self.scenario.band,
+        return plot_plant_run(self.test_run.plant, band=self.scenario.score_band,
                               title=self.controller, ax=ax)  # fmt: skip
 
 
@@ -111,7 +111,7 @@ def run_case(
     used = design
     if isinstance(controller, str):
         cid = controller
-        built, used = build(cid, plant, settings, band=scenario.band, design=design)
+        built, used = build(cid, plant, settings, design=design, **scenario.build_context())
     else:
         if settings:
             raise ConfigError("run_case: settings go with a controller id, not a controller")
@@ -124,5 +124,6 @@ def run_case(
     change = stored_heat_change(
         ts.iloc[0], run.plant.final, plant.network, scenario.house.moisture_capacity
     )
-    score = kpis(ts, plant.dt, scenario.band, test.controller_log, heat_stored_change=change)
+    score = kpis(ts, plant.dt, scenario.score_band, test.controller_log,
+                 heat_stored_change=change)  # fmt: skip
     return CaseResult(scenario, cid, run, score, change, used, own)

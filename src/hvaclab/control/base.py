@@ -15,6 +15,13 @@ range it was identified over, :attr:`~hvaclab.model.StateSpaceModel.input_min`) 
 settings (:func:`hvaclab.design.build` passes the plant's); never from a default unit.
 ``info()`` gives the internal signals of the last step (set-point, shutdown flag, QP status,
 solve time) for the logs.
+
+A controller of a unit that heats also says the mode to run it in: an optional ``mode``
+member, a method (or a string attribute) giving ``"cool"``, ``"heat"`` or ``"off"`` for the
+period just commanded; the closed loop reads it after each step (:func:`controller_mode`) and
+passes it to the plant. A controller without one leaves the unit in its mode (a cooling
+controller, as before). It is not a member of the :class:`Controller` protocol, so a
+controller written before it still is one.
 """
 
 from __future__ import annotations
@@ -23,16 +30,22 @@ import math
 from typing import Protocol, runtime_checkable
 
 from hvaclab.comfort import ComfortBand
+from hvaclab.errors import ConfigError
 from hvaclab.observation import Observation
 from hvaclab.weather.forecast import Forecast
 
 __all__ = [
+    "MODES",
     "ComfortBand",
     "Controller",
     "Observation",
     "command_min_of",
+    "controller_mode",
     "is_feasible_command",
 ]
+
+#: The modes a controller may ask the unit to run in (``"off"`` holds it off).
+MODES = ("cool", "heat", "off")
 
 
 @runtime_checkable
@@ -107,3 +120,36 @@ def command_min_of(controller: object) -> float | None:
                 return float(value)
         controller = getattr(controller, "inner", None)
     return None
+
+
+def controller_mode(controller: object) -> str | None:
+    """
+    The mode a controller asks for now, or None if it says none.
+
+    Read from its optional ``mode`` member: a method called without arguments, or a string.
+
+    Parameters
+    ----------
+    controller : object
+        A built controller.
+
+    Returns
+    -------
+    str or None
+        One of :data:`MODES`; None: the unit stays in its mode.
+
+    Raises
+    ------
+    ConfigError
+        For a mode that is not one of :data:`MODES`.
+    """
+    member = getattr(controller, "mode", None)
+    mode = member() if callable(member) else member
+    if mode is None:
+        return None
+    if mode not in MODES:
+        raise ConfigError(
+            f"controller {getattr(controller, 'id', '?')!r} asks for mode {mode!r}; expected "
+            f"one of {MODES}"
+        )
+    return str(mode)

@@ -2,6 +2,8 @@
 Classical controllers of the study (seed section 4): On-Off with hysteresis, and PI.
 
 The PI has a fixed or a variable set-point, a minimum speed and switch-off below the band.
+Each also heats (``mode="heat"``): the same rules mirrored about the set-point, which then
+follows the heating band's lower limit (the study's cooling controllers follow its upper).
 """
 
 from __future__ import annotations
@@ -9,7 +11,8 @@ from __future__ import annotations
 import math
 
 from hvaclab.comfort import default_band
-from hvaclab.control.base import ComfortBand, Controller
+from hvaclab.control.base import ComfortBand, Controller, controller_mode
+from hvaclab.control.changeover import UNIT_MODES
 from hvaclab.errors import ConfigError
 from hvaclab.ranges import check_positive, is_number
 
@@ -22,14 +25,26 @@ DEFAULT_TI = 2020.0
 """Integral time. [s]"""
 
 
-def band_setpoint(setpoint: float | None, band: ComfortBand, hysteresis: float) -> float:
+def check_mode(mode: object) -> str:
+    """A controller's mode, ``"cool"`` or ``"heat"`` (a :class:`ConfigError` otherwise)."""
+    if mode not in UNIT_MODES:
+        raise ConfigError(f"mode {mode!r}: a controller cools or heats ('cool' or 'heat')")
+    return str(mode)
+
+
+def band_setpoint(
+    setpoint: float | None, band: ComfortBand, hysteresis: float, mode: str = "cool"
+) -> float:
     """
     A thermostat's set-point [°C].
 
-    The one given, or the band's upper limit minus the hysteresis (the unit then switches on at the
-    upper limit).
+    The one given, or, cooling, the band's upper limit minus the hysteresis (the unit then
+    switches on at the upper limit); heating, its lower limit plus the hysteresis.
     """
-    value = band.upper - hysteresis if setpoint is None else setpoint
+    if setpoint is None:
+        value = band.upper - hysteresis if mode == "cool" else band.lower + hysteresis
+    else:
+        value = setpoint
     if not is_number(value):
         raise ConfigError(f"setpoint {value!r} °C must be a finite number")
     if not 10.0 <= value <= 35.0:
@@ -41,20 +56,23 @@ class OnOff(Controller):
     """
     On-Off thermostat: full speed above the hysteresis band around the set-point, off below it.
 
-    Full speed above ``setpoint + hysteresis``, off below ``setpoint - hysteresis``, unchanged in
-    between.
+    Cooling, full speed above ``setpoint + hysteresis``, off below ``setpoint - hysteresis``,
+    unchanged in between; heating, full speed below ``setpoint - hysteresis`` and off above
+    ``setpoint + hysteresis``.
 
     Parameters
     ----------
     setpoint : float, optional
-        Summer set-point (default: the comfort band's upper limit minus the hysteresis, 26 °C
-        for the study's 24-27 °C). [°C]
+        Set-point (default: cooling, the comfort band's upper limit minus the hysteresis, 26 °C
+        for the study's 24-27 °C; heating, its lower limit plus the hysteresis). [°C]
     hysteresis : float, default 1
         Half-width of the band. [K]
     sample_time : float, default 60
         Thermostat sampling period. [s]
     band : ComfortBand, optional
         The comfort band the default set-point derives from (default: the study's).
+    mode : {"cool", "heat"}, default "cool"
+        Whether it cools or heats.
     """
 
     id = "on-off"
@@ -65,10 +83,12 @@ class OnOff(Controller):
         hysteresis: float = 1.0,
         sample_time: float = 60.0,
         band: ComfortBand | None = None,
+        mode: str = "cool",
     ):
+        self.action = check_mode(mode)
         self.hysteresis = check_positive("hysteresis", hysteresis)
         self.band = band or default_band()
-        self.setpoint = band_setpoint(setpoint, self.band, self.hysteresis)
+        self.setpoint = band_setpoint(setpoint, self.band, self.hysteresis, self.action)
         self.sample_time = check_positive("sample_time", sample_time)
         self.reset()
 
@@ -77,13 +97,22 @@ class OnOff(Controller):
         self._on = False
 
     def step(self, observation, forecast):
-        """The command for the next period: 1 above the band, 0 below, unchanged in between [-]."""
-        temp = observation["temp_in"]
-        if temp > self.setpoint + self.hysteresis:
+        """The command for the next period [-].
+
+        1 beyond the band on the mode's side, 0 beyond it on the other, unchanged in between.
+        """
+        error = observation["temp_in"] - self.setpoint
+        if self.action == "heat":
+            error = -error
+        if error > self.hysteresis:
             self._on = True
-        elif temp < self.setpoint - self.hysteresis:
+        elif error < -self.hysteresis:
             self._on = False
         return 1.0 if self._on else 0.0
+
+    def mode(self) -> str:
+        """The mode it runs the unit in (``"cool"`` or ``"heat"``)."""
+        return self.action
 
     def info(self):
         """The set-point [°C] and whether the unit is on (1 or 0)."""
@@ -95,17 +124,18 @@ class PI(Controller):
     PI speed control with minimum speed, anti-windup, and switch-off below the band.
 
     While on, the command is :math:`u = K_p (e + \frac{1}{T_i}\int e\,dt)` with
-    :math:`e = T_{in} - T_{sp}`, clipped to [``command_min``, 1]; the integrator stops when the
-    output saturates in the direction of the error (conditional integration). The unit switches
-    off when the indoor temperature falls below ``setpoint - hysteresis`` and back on above
-    ``setpoint + hysteresis``; on restart the integrator is set so the command starts at the
+    :math:`e = T_{in} - T_{sp}` (heating: :math:`e = T_{sp} - T_{in}`), clipped to
+    [``command_min``, 1]; the integrator stops when the output saturates in the direction of
+    the error (conditional integration). The unit switches off when the error falls below
+    ``-hysteresis`` (cooling, the indoor temperature below ``setpoint - hysteresis``) and back
+    on above ``hysteresis``; on restart the integrator is set so the command starts at the
     minimum (bumpless).
 
     Parameters
     ----------
     setpoint : float, optional
-        Fixed set-point (default: the comfort band's upper limit minus the hysteresis, 26 °C
-        for the study's 24-27 °C). [°C]
+        Fixed set-point (default: cooling, the comfort band's upper limit minus the hysteresis,
+        26 °C for the study's 24-27 °C; heating, its lower limit plus the hysteresis). [°C]
     hysteresis : float, default 1
         Switch-off and switch-on distance from the set-point. [K]
     kp : float
@@ -119,12 +149,14 @@ class PI(Controller):
         the plant's; a PI has no model to take it from). [-]
     variable_setpoint : bool, default False
         If True the set-point is ``temp_out - offset`` clipped to the comfort band (seed
-        section 4.3) instead of ``setpoint``.
+        section 4.3; heating, ``temp_out + offset``) instead of ``setpoint``.
     offset : float, default 5
         Difference between outdoor temperature and the variable set-point. [K]
     band : ComfortBand, optional
         Clipping range of the variable set-point, and the band the default fixed set-point
         derives from (default: the study's).
+    mode : {"cool", "heat"}, default "cool"
+        Whether it cools or heats.
     """
 
     id = "pi-hysteresis"
@@ -140,10 +172,13 @@ class PI(Controller):
         variable_setpoint: bool = False,
         offset: float = 5.0,
         band: ComfortBand | None = None,
+        mode: str = "cool",
     ):
+        self.action = check_mode(mode)
+        self._sign = 1.0 if self.action == "cool" else -1.0
         self.hysteresis = check_positive("hysteresis", hysteresis)
         self.band = band or default_band()
-        self.setpoint = band_setpoint(setpoint, self.band, self.hysteresis)
+        self.setpoint = band_setpoint(setpoint, self.band, self.hysteresis, self.action)
         self.kp = check_positive("kp", kp)
         self.ti = check_positive("ti", ti)
         self.sample_time = check_positive("sample_time", sample_time)
@@ -167,16 +202,19 @@ class PI(Controller):
         self._u = 0.0
 
     def current_setpoint(self, observation) -> float:
-        """The set-point now: fixed, or outdoor minus the offset clipped to the band [°C]."""
+        """The set-point now [°C].
+
+        Fixed, or outdoor minus the offset (heating: plus) clipped to the band.
+        """
         if not self.variable_setpoint:
             return self.setpoint
-        target = observation["temp_out"] - self.offset
+        target = observation["temp_out"] - self._sign * self.offset
         return min(max(target, self.band.lower), self.band.upper)
 
     def step(self, observation, forecast):
         """The command for the next period: the PI's output while on, 0 while off [-]."""
         sp = self._sp = self.current_setpoint(observation)
-        error = observation["temp_in"] - sp
+        error = self._sign * (observation["temp_in"] - sp)
         if self._on and error < -self.hysteresis:
             self._on = False
         elif not self._on and error > self.hysteresis:
@@ -200,6 +238,10 @@ class PI(Controller):
         """The set-point [°C], whether the unit is on (1 or 0) and the integrator's value [-]."""
         return {"setpoint": self._sp, "on": float(self._on), "integral": self._integral}
 
+    def mode(self) -> str:
+        """The mode it runs the unit in (``"cool"`` or ``"heat"``)."""
+        return self.action
+
 
 class GradientShutdown(Controller):
     r"""
@@ -210,7 +252,9 @@ class GradientShutdown(Controller):
 
     Each step the wrapped controller runs as usual (its state stays consistent); its command
     is replaced by 0 when :math:`T_{out}(t + T_s) - T_{out}(t) < 0` according to the forecast
-    and :math:`T_{out}(t) - T_{upper} \le \delta`.
+    and :math:`T_{out}(t) - T_{upper} \le \delta`. Around a heating controller the rule is
+    mirrored ("free heating"): off when the outdoor temperature is rising and
+    :math:`T_{lower} - T_{out}(t) \le \delta`.
 
     Parameters
     ----------
@@ -219,12 +263,21 @@ class GradientShutdown(Controller):
     delta : float, default 1
         Distance above the band's upper limit within which the rule acts. [K]
     band : ComfortBand, optional
-        Comfort band (its upper limit).
+        Comfort band (its upper limit; heating, its lower).
+    mode : {"cool", "heat"}, optional
+        The wrapped controller's mode (default: the one it gives, else cooling).
     """
 
-    def __init__(self, inner: Controller, delta: float = 1.0, band: ComfortBand | None = None):
+    def __init__(
+        self,
+        inner: Controller,
+        delta: float = 1.0,
+        band: ComfortBand | None = None,
+        mode: str | None = None,
+    ):
         if not isinstance(inner, Controller):
             raise ConfigError("GradientShutdown wraps a Controller")
+        self.action = check_mode(mode if mode is not None else controller_mode(inner) or "cool")
         self.inner = inner
         self.delta = check_positive("delta", delta, allow_zero=True)
         self.band = band or default_band()
@@ -241,10 +294,19 @@ class GradientShutdown(Controller):
     def step(self, observation, forecast):
         """The wrapped controller's command, or 0 while the rule shuts the unit down [-]."""
         u = self.inner.step(observation, forecast)
-        falling = forecast.temp_out[1] - forecast.temp_out[0] < 0.0
-        near = forecast.temp_out[0] - self.band.upper <= self.delta
-        self._shutdown = bool(falling and near)
+        if self.action == "cool":
+            falling = forecast.temp_out[1] - forecast.temp_out[0] < 0.0
+            near = forecast.temp_out[0] - self.band.upper <= self.delta
+            self._shutdown = bool(falling and near)
+        else:
+            rising = forecast.temp_out[1] - forecast.temp_out[0] > 0.0
+            near = self.band.lower - forecast.temp_out[0] <= self.delta
+            self._shutdown = bool(rising and near)
         return 0.0 if self._shutdown else u
+
+    def mode(self) -> str:
+        """The mode it runs the unit in (the wrapped controller's)."""
+        return self.action
 
     def info(self):
         """The wrapped controller's signals and the shutdown flag (1 or 0)."""

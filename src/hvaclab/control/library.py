@@ -5,9 +5,16 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from hvaclab.comfort import ComfortBand
+from hvaclab.comfort import ComfortBand, default_band
 from hvaclab.control.base import Controller
-from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI, GradientShutdown, OnOff
+from hvaclab.control.classical import (
+    DEFAULT_KP,
+    DEFAULT_TI,
+    PI,
+    GradientShutdown,
+    OnOff,
+    check_mode,
+)
 from hvaclab.control.economic import EconomicSettings, make_economic
 from hvaclab.control.mpc import MPC, MpcSettings
 from hvaclab.control.registry import ControllerSpec, register
@@ -23,8 +30,9 @@ def _pi_variable(
     command_min: float | None = None,
     offset: float = 5.0,
     band: ComfortBand | None = None,
+    mode: str = "cool",
 ) -> PI:
-    return PI(setpoint, hysteresis, kp, ti, sample_time, command_min, True, offset, band)
+    return PI(setpoint, hysteresis, kp, ti, sample_time, command_min, True, offset, band, mode)
 
 
 def _pi_variable_gradient(
@@ -37,26 +45,39 @@ def _pi_variable_gradient(
     offset: float = 5.0,
     band: ComfortBand | None = None,
     delta: float = 1.0,
+    mode: str = "cool",
 ) -> GradientShutdown:
-    inner = _pi_variable(setpoint, hysteresis, kp, ti, sample_time, command_min, offset, band)
-    return GradientShutdown(inner, delta=delta, band=band)
+    inner = _pi_variable(setpoint, hysteresis, kp, ti, sample_time, command_min, offset, band,
+                         mode)  # fmt: skip
+    return GradientShutdown(inner, delta=delta, band=band, mode=mode)
 
 
-#: Settings of the study's MPC: MpcSettings' fields, and the unit's smallest command.
-_MPC_SETTINGS = (*(f.name for f in dataclasses.fields(MpcSettings)), "command_min")
+#: Settings of the study's MPC: MpcSettings' fields, the unit's smallest command and the mode.
+_MPC_SETTINGS = (*(f.name for f in dataclasses.fields(MpcSettings)), "command_min", "mode")
+#: A heating MPC's default set-point lies this far above its band's lower limit, as the study's
+#: cooling set-point (26 °C) lies below its band's upper limit (27 °C). [K]
+MPC_HEATING_SETPOINT_INSIDE = 1.0
 
 
-def _mpc(model: StateSpaceModel, command_min: float | None = None, **settings: Any) -> MPC:
+def _mpc(
+    model: StateSpaceModel, command_min: float | None = None, mode: str = "cool",
+    **settings: Any,
+) -> MPC:  # fmt: skip
     if command_min is not None:
         settings.setdefault("mv_min", command_min)
+    if check_mode(mode) == "heat" and "setpoint" not in settings:
+        band = settings.get("band") or default_band()
+        settings["setpoint"] = band.lower + MPC_HEATING_SETPOINT_INSIDE
     return MPC(model, MpcSettings(**settings))
 
 
 def _mpc_gradient(
-    model: StateSpaceModel, delta: float = 1.0, command_min: float | None = None, **settings: Any
-) -> Controller:
+    model: StateSpaceModel, delta: float = 1.0, command_min: float | None = None,
+    mode: str = "cool", **settings: Any,
+) -> Controller:  # fmt: skip
     band = settings.get("band")
-    return GradientShutdown(_mpc(model, command_min, **settings), delta=delta, band=band)
+    inner = _mpc(model, command_min, mode, **settings)
+    return GradientShutdown(inner, delta=delta, band=band, mode=mode)
 
 
 def _settings_check(cls: type) -> Any:

@@ -32,8 +32,10 @@ from typing import Any
 from hvaclab.control.base import Controller
 from hvaclab.errors import ConfigError
 
-#: Context a controller may take from the run, besides its own settings.
-CONTEXT = ("band", "command_min")
+#: Context a controller may take from the run, besides its own settings: the comfort band, the
+#: unit's smallest running command, and the mode it cools or heats in (a controller whose build
+#: takes ``mode`` can heat).
+CONTEXT = ("band", "command_min", "mode")
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,8 @@ class ControllerSpec:
     def uses(self) -> frozenset[str]:
         """Which of the run's context (:data:`CONTEXT`) it takes.
 
-        ``"band"`` (the comfort band) and ``"command_min"`` (the unit's smallest running command).
+        ``"band"`` (the comfort band), ``"command_min"`` (the unit's smallest running command)
+        and ``"mode"`` (``"cool"`` or ``"heat"``: a controller that takes it can heat).
         """
         return frozenset(c for c in CONTEXT if c in self.settings)
 
@@ -196,7 +199,9 @@ def reference_id() -> str:
 
 
 #: Where a run's context is set, for every controller at once.
-CONTEXT_SECTIONS = {"band": "[comfort]", "command_min": "[heat_pump]"}
+CONTEXT_SECTIONS = {
+    "band": "[comfort]", "command_min": "[heat_pump]", "mode": "[changeover] modes",
+}  # fmt: skip
 #: The smallest running command :func:`check_settings` builds a model-free controller with to
 #: check its own settings, before the run's unit is known (any value in (0, 1) would do). [-]
 CHECK_COMMAND_MIN = 0.5
@@ -249,6 +254,7 @@ def make(
     design: Any = None,
     band: Any = None,
     command_min: float | None = None,
+    mode: str | None = None,
     **settings: Any,
 ) -> Controller:
     """
@@ -268,6 +274,8 @@ def make(
         The unit's smallest running command, for controllers that modulate (ignored by the
         others); a model-free one that modulates needs it, a model-based one takes its
         model's when it is not given (:func:`hvaclab.design.build` passes the plant's). [-]
+    mode : {"cool", "heat"}, optional
+        The mode it runs the unit in, for controllers that take one (default: theirs, cooling).
     **settings
         The controller's own settings (``spec.settings``); they win over the context.
 
@@ -286,7 +294,7 @@ def make(
         )
     if s.design is None and design is not None:
         raise ConfigError(f"controller {controller_id!r} is model-free; it takes no design")
-    context = {"band": band, "command_min": command_min}
+    context = {"band": band, "command_min": command_min, "mode": mode}
     for name in s.uses:
         if context[name] is not None:
             settings.setdefault(name, context[name])

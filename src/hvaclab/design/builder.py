@@ -15,16 +15,23 @@ from collections import OrderedDict
 from collections.abc import Mapping
 from typing import Any, Protocol
 
-from hvaclab.comfort import ComfortBand
+from hvaclab.comfort import ComfortBand, SeasonalComfort
 from hvaclab.control.base import Controller
+from hvaclab.control.changeover import (
+    Changeover,
+    ChangeoverSettings,
+    ScheduleChangeover,
+    check_modes,
+)
 from hvaclab.control.registry import check_settings, make, spec
-from hvaclab.design.records import Design, design
+from hvaclab.control.yearround import YearRound
+from hvaclab.design.records import JOINT_DESIGNS, Design, design
 from hvaclab.errors import ConfigError
 from hvaclab.plant.fingerprint import plant_fingerprint
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.plant import Plant
 
-__all__ = ["DESIGN_CACHE_SIZE", "build", "cached_design", "clear_design_cache"]
+__all__ = ["DESIGN_CACHE_SIZE", "build", "cached_design", "clear_design_cache", "design_jobs"]
 
 #: Designs kept per process (least recently used dropped first): a sweep's worker meets a
 #: few plants at a time, a benchmark one.
@@ -44,12 +51,12 @@ _CACHE: OrderedDict[tuple[str, str], Design] = OrderedDict()
 _LOCK = threading.Lock()
 
 
-def cached_design(name: str, plant: Plant) -> Design:
+def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = None) -> Design:
     """
     The design ``name`` on ``plant``, from this process's cache or run now and kept.
 
     It comes from the cache when a plant with the same fingerprint (house, unit, weather data and
-    period, step) was designed on before.
+    period, step) was designed on before, for the same modes.
 
     Parameters
     ----------
@@ -57,25 +64,29 @@ def cached_design(name: str, plant: Plant) -> Design:
         A design of :data:`hvaclab.design.DESIGNS`.
     plant : Plant
         The plant the controller will run on.
+    modes : tuple of str, optional
+        The modes it is designed for (:func:`hvaclab.design.records.design`); None: on the
+        plant as it is (a run that only cools).
 
     Returns
     -------
     Design
     """
-    key = (name, plant_fingerprint(plant)["hash"])
+    label = name if modes is None else f"{name}[{','.join(modes)}]"  # as Design.key
+    key = (label, plant_fingerprint(plant)["hash"])
     with _LOCK:
         found = _CACHE.get(key)
         if found is not None:
             _CACHE.move_to_end(key)
             return found
-    made = design(name, plant)  # outside the lock: a design takes seconds
+    made = design(name, plant, modes=modes)  # outside the lock: a design takes seconds
     remember(made)
     return made
 
 
 def remember(made: Design) -> None:
     """Keep a design made elsewhere (a forked worker's) in this process's cache."""
-    key = (made.name, str(made.plant.get("hash")))
+    key = (made.key, str(made.plant.get("hash")))
     with _LOCK:
         _CACHE[key] = made
         _CACHE.move_to_end(key)
@@ -89,6 +100,32 @@ def clear_design_cache() -> None:
         _CACHE.clear()
 
 
+def is_year_round(modes: tuple[str, ...] | None) -> bool:
+    """Whether a run of these modes heats (None and ``("cool",)``: it cools only)."""
+    return modes is not None and tuple(modes) != ("cool",)
+
+
+def design_jobs(controller_id: str, modes: tuple[str, ...] | None = None):
+    """
+    The designs :func:`build` needs for a controller in a run of ``modes``.
+
+    Returns
+    -------
+    list of (str, tuple of str or None)
+        Design names and the modes of each (:func:`cached_design`); empty for a model-free
+        controller.
+    """
+    name = spec(controller_id).design
+    if name is None:
+        return []
+    if not is_year_round(modes):
+        return [(name, None)]
+    modes = check_modes(modes)
+    if len(modes) == 2 and name in JOINT_DESIGNS:
+        return [(name, modes)]
+    return [(name, (m,)) for m in modes]
+
+
 def build(
     controller_id: str,
     plant: Plant | HasUnit,
@@ -96,6 +133,9 @@ def build(
     *,
     band: ComfortBand | None = None,
     design: Design | None = None,
+    modes: tuple[str, ...] | None = None,
+    heating_band: ComfortBand | None = None,
+    changeover: ChangeoverSettings | None = None,
 ) -> tuple[Controller, Design | None]:
     """
     A registered controller built for ``plant``, and the design it was built from.
@@ -114,22 +154,39 @@ def build(
         The run's comfort band, for controllers that use one.
     design : Design, optional
         A design made elsewhere (a model file, :func:`hvaclab.design.model_file_design`) to
-        build from instead of designing on ``plant``.
+        build from instead of designing on ``plant`` (a run that only cools).
+    modes : tuple of str, optional
+        The modes the unit runs in (default: cooling only, as before). A run that heats builds
+        one controller per mode, each for its band and on its mode's design, with a
+        changeover between them (:class:`~hvaclab.control.yearround.YearRound`), or, for a
+        controller whose design has a joint one over both modes (the economic MPC), one
+        controller that chooses the mode itself.
+    heating_band : ComfortBand, optional
+        The heating-season band (``band`` is then the cooling season's); required with
+        heating.
+    changeover : ChangeoverSettings, optional
+        Deadband and minimum time of the changeover (default :class:`ChangeoverSettings`).
 
     Returns
     -------
     controller : Controller
     design : Design or None
-        None for a model-free controller.
+        None for a model-free controller. For one controller per mode, one design holding
+        each mode's result (a dict by mode).
 
     Raises
     ------
     ConfigError
-        For an unknown id or setting, or a design of another kind than the spec names.
+        For an unknown id or setting, a design of another kind than the spec names, or a
+        controller that cannot heat in a run that does.
     """
     s = spec(controller_id)
     own = dict(settings or {})
     check_settings(controller_id, own)  # before any design runs
+    if is_year_round(modes):
+        return _build_year_round(controller_id, plant, own, band=band, design=design,
+                                 modes=check_modes(modes), heating_band=heating_band,
+                                 changeover=changeover)  # fmt: skip
     used: Design | None = None
     if s.design is not None:
         if design is not None and design.name != s.design:
@@ -156,3 +213,72 @@ def build(
         **own,
     )
     return controller, used
+
+
+def _designed(name: str, plant: Plant | HasUnit, modes: tuple[str, ...], cid: str) -> Design:
+    if not isinstance(plant, Plant):
+        raise ConfigError(
+            f"controller {cid!r} is designed on the plant it will run on; "
+            f"got a {type(plant).__name__}, not a Plant"
+        )
+    return cached_design(name, plant, modes=modes)
+
+
+def _build_year_round(
+    controller_id: str,
+    plant: Plant | HasUnit,
+    own: dict[str, Any],
+    *,
+    band: ComfortBand | None,
+    design: Design | None,
+    modes: tuple[str, ...],
+    heating_band: ComfortBand | None,
+    changeover: ChangeoverSettings | None,
+) -> tuple[Controller, Design | None]:
+    """:func:`build` for a run that heats (see there)."""
+    s = spec(controller_id)
+    if design is not None:
+        raise ConfigError(
+            f"controller {controller_id!r}: a model file serves a run that only cools; a run "
+            "that heats designs each mode's models on its plant"
+        )
+    if heating_band is None:
+        raise ConfigError(f"controller {controller_id!r} heats: it needs a heating band")
+    cooling = band if band is not None else ComfortBand()
+    bands = {"heat": heating_band, "cool": cooling}
+    # Both modes: the two bands must go together (a ConfigError otherwise).
+    seasons = SeasonalComfort(heating_band, cooling) if len(modes) == 2 else None
+    command_min = plant.heat_pump.command_min
+    jobs = design_jobs(controller_id, modes)
+    if seasons is not None and jobs and jobs[0][1] == modes:  # one design; it picks the mode
+        used = _designed(jobs[0][0], plant, modes, controller_id)
+        built = make(controller_id, design=used.result, band=seasons.year,
+                     command_min=command_min, **own)  # fmt: skip
+        return built, used
+    if "mode" not in s.uses and s.design is None:
+        raise ConfigError(
+            f"controller {controller_id!r} cannot heat: its build function takes no mode "
+            "(a run that heats needs controllers that do, or --modes cool)"
+        )
+    results: dict[str, Any] = {}
+    parts: list[Design] = []
+    controllers: dict[str, Controller] = {}
+    for mode in modes:
+        result = None
+        if s.design is not None:
+            made = _designed(s.design, plant, (mode,), controller_id)
+            parts.append(made)
+            result = results[mode] = made.result
+        controllers[mode] = make(controller_id, design=result, band=bands[mode],
+                                 command_min=command_min, mode=mode, **own)  # fmt: skip
+    if len(modes) == 2:
+        rule: Changeover | ScheduleChangeover = Changeover(
+            heating_band, cooling, changeover or ChangeoverSettings()
+        )
+    else:
+        rule = ScheduleChangeover([(0.0, modes[0])])
+    used = None
+    if parts:
+        used = Design(parts[0].name, results, parts[0].plant,
+                      sum(p.wall_time_s for p in parts), modes=modes)  # fmt: skip
+    return YearRound(controllers, rule), used

@@ -1,7 +1,9 @@
 """
 Design records: the designs a controller spec can name, and :class:`Design`.
 
-A :class:`Design` is a design's result with the plant it was designed on.
+A :class:`Design` is a design's result with the plant it was designed on. A run that heats
+designs per mode on the plant's season windows (:func:`~hvaclab.design.seasons.season_plant`),
+or, for a controller that chooses the mode itself, once over both (:data:`JOINT_DESIGNS`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from typing import Any
 from hvaclab.control.economic import EconomicModels
 from hvaclab.control.registry import spec
 from hvaclab.design.models import economic_models, mpc_model
+from hvaclab.design.seasons import season_plant
 from hvaclab.errors import ConfigError
 from hvaclab.plant.fingerprint import plant_fingerprint
 from hvaclab.plant.plant import Plant
@@ -23,6 +26,12 @@ DESIGNS: dict[str, Callable[..., Any]] = {
     "mpc_model": mpc_model,
     "economic_models": economic_models,
 }
+
+
+#: Designs over both modes at once, by the name of the per-mode design they stand for: the
+#: controllers built from them choose the mode themselves. Filled by the modules that define
+#: them (:mod:`hvaclab.design.year_models`).
+JOINT_DESIGNS: dict[str, Callable[..., Any]] = {}
 
 
 def register_design(name: str, function: Callable[..., Any]) -> None:
@@ -56,6 +65,16 @@ class Design:
     """Time the design took. [s]"""
     source: str = "designed"
     """``"designed"`` (on a plant, by this run) or the path of the model file it came from."""
+    modes: tuple[str, ...] | None = None
+    """The modes it was designed for: None, on the plant as it is (its first days, its
+    mode: a run that only cools); one mode, on the plant over that mode's season window; both,
+    one design over both windows (:data:`JOINT_DESIGNS`). A per-mode controller's design
+    holds one result per mode (a dict by mode)."""
+
+    @property
+    def key(self) -> str:
+        """The name, with the modes where there are some (``"mpc_model[heat]"``)."""
+        return self.name if self.modes is None else f"{self.name}[{','.join(self.modes)}]"
 
     def provenance(self, simulated: Plant | None = None) -> dict[str, Any]:
         """What ``summary.json`` and ``kpis.json`` record of it.
@@ -64,6 +83,8 @@ class Design:
         """
         out: dict[str, Any] = {"design": self.name, "source": self.source,
                                "designed_on": self.plant}  # fmt: skip
+        if self.modes is not None:
+            out["modes"] = list(self.modes)
         if isinstance(self.result, EconomicModels):
             out["fit_test_pct"] = self.result.fit_test_pct
         if simulated is not None:
@@ -72,13 +93,38 @@ class Design:
         return out
 
 
-def design(name: str, plant: Plant, **options: Any) -> Design:
-    """Run the design ``name`` of :data:`DESIGNS` on a plant."""
+def design(
+    name: str, plant: Plant, *, modes: tuple[str, ...] | None = None, **options: Any
+) -> Design:
+    """
+    Run the design ``name`` of :data:`DESIGNS` on a plant.
+
+    Parameters
+    ----------
+    name : str
+        A design of :data:`DESIGNS`.
+    plant : Plant
+        The plant the controller will run on (the record's fingerprint is its).
+    modes : tuple of str, optional
+        None: on the plant as it is (a run that only cools). One mode: on the plant over that
+        mode's season window, the unit in that mode (:func:`season_plant`). Both: the joint
+        design of :data:`JOINT_DESIGNS` (a controller that chooses the mode).
+    **options
+        For the design function.
+    """
     if name not in DESIGNS:
         raise ConfigError(f"unknown design {name!r}; expected one of {', '.join(DESIGNS)}")
     start = time.perf_counter()
-    result = DESIGNS[name](plant, **options)
-    return Design(name, result, plant_fingerprint(plant), time.perf_counter() - start)
+    if modes is None:
+        result = DESIGNS[name](plant, **options)
+    elif len(modes) == 1:
+        result = DESIGNS[name](season_plant(plant, modes[0]), **options)
+    elif name in JOINT_DESIGNS:
+        result = JOINT_DESIGNS[name](plant, **options)
+    else:
+        raise ConfigError(f"design {name!r} has no joint design over {modes}; design per mode")
+    return Design(name, result, plant_fingerprint(plant), time.perf_counter() - start,
+                  modes=tuple(modes) if modes is not None else None)  # fmt: skip
 
 
 def model_file_design(path, controller_id: str) -> Design:

@@ -14,6 +14,10 @@ Three symmetrical calls a period, as in do-mpc's loop::
 BOPTEST service advances it by its control step with an optional override (BOPTEST's
 ``oveSpeed``), and the Gymnasium environment advances it with the agent's command as the
 override and no controller.
+
+A controller of a unit that heats says the mode of each command (its optional ``mode``,
+:func:`~hvaclab.control.base.controller_mode`); the loop runs the unit in it. An override may
+come with a mode of its own (``override_mode``).
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hvaclab.control.base import Controller
+from hvaclab.control.base import Controller, controller_mode
 from hvaclab.errors import ConfigError
 from hvaclab.observation import Observation
 from hvaclab.plant.plant import Plant
@@ -161,6 +165,7 @@ class ClosedLoop:
             self.controller.reset(seed=seed)
         self.provider.reset(seed=seed)
         self._u_controller = 0.0
+        self._mode: str | None = None
         self._rows: list[dict[str, float]] = []
         self._times: list[float] = []
         self._overridden = False
@@ -192,8 +197,11 @@ class ClosedLoop:
         self._rows.append(row)
         self._times.append(t)
         self._u_controller = command
+        self._mode = controller_mode(controller)
 
-    def advance(self, seconds: float, override: float | None = None) -> Observation:
+    def advance(
+        self, seconds: float, override: float | None = None, override_mode: str | None = None
+    ) -> Observation:
         """
         Advance by ``seconds`` (whole plant steps, fewer at the end of the period).
 
@@ -203,6 +211,9 @@ class ClosedLoop:
             Time to advance, at least one plant step. [s]
         override : float, optional
             Command applied instead of the controller's over this advance. [-]
+        override_mode : {"cool", "heat", "off"}, optional
+            The mode to run the unit in over this advance instead of the controller's (default:
+            the controller's, or the unit's present mode without one).
 
         Returns
         -------
@@ -218,7 +229,8 @@ class ClosedLoop:
         end = min(plant.k + n, plant.n_steps)
         if self.controller is None:
             if plant.k < end and override is not None:
-                self.observation = plant.advance(override, (end - plant.k) * plant.dt)
+                self.observation = plant.advance(override, (end - plant.k) * plant.dt,
+                                                 mode=override_mode)  # fmt: skip
             return self.observation
         period = self._period_steps
         while plant.k < end:
@@ -226,8 +238,9 @@ class ClosedLoop:
             if k % period == 0:
                 self._call_controller(override)
             u = self._u_controller if override is None else override
+            mode = self._mode if override_mode is None else override_mode
             stop = min(end, (k // period + 1) * period)
-            self.observation = plant.advance(u, (stop - k) * plant.dt)
+            self.observation = plant.advance(u, (stop - k) * plant.dt, mode=mode)
         return self.observation
 
     def run(self, override: Callable[[float], float | None] | None = None) -> ClosedLoopResult:
@@ -248,7 +261,7 @@ class ClosedLoop:
             # The common case, without advance()'s checks: one call, one held command.
             while not plant.done:
                 self._call_controller(None)
-                self.observation = plant.advance(self._u_controller, period)
+                self.observation = plant.advance(self._u_controller, period, mode=self._mode)
             return self.result()
         while not self.done:
             self.advance(period, None if override is None else override(self.time))

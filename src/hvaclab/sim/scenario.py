@@ -2,7 +2,8 @@
 A scenario: everything a run is made of except the controller.
 
 The weather period, the house, the unit, the comfort band, the plant step, the warm-up before
-the period, the forecast and the seed. A benchmark is a scenario and many controllers; a
+the period, the forecast and the seed; for a unit that heats, the modes it runs in, the heating
+band and the changeover's settings. A benchmark is a scenario and many controllers; a
 sweep's case is a scenario and one controller; ``hvaclab simulate``, the BOPTEST service, the
 Gymnasium environment and the hardware runtime build their plants from one. Strings are
 parsed at the edges (the command line, TOML files): a scenario holds objects.
@@ -15,7 +16,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
-from hvaclab.comfort import ComfortBand, default_band
+from hvaclab.comfort import HEATING_DEFINITIONS, ComfortBand, SeasonalComfort, default_band
+from hvaclab.control.changeover import ChangeoverSettings, check_modes
 from hvaclab.errors import ConfigError
 from hvaclab.io import settings_hash
 from hvaclab.plant.fingerprint import fingerprint
@@ -56,7 +58,8 @@ class Scenario:
     heat_pump: HeatPumpParams = field(default_factory=HeatPumpParams)
     """The unit."""
     band: ComfortBand = field(default_factory=default_band)
-    """The comfort band: the KPIs' and the controllers' that use one."""
+    """The comfort band: the KPIs' and the controllers' that use one; with heating, the cooling
+    season's band."""
     dt: float = 10.0
     """The plant step. [s]"""
     warmup_hours: float = WARMUP_HOURS
@@ -70,11 +73,20 @@ class Scenario:
     """The controllers' forecast."""
     seed: int = 0
     """Seed of the controller and of the forecast errors."""
+    modes: tuple[str, ...] = ("cool",)
+    """The modes the unit runs in: ``("cool",)`` (as before), ``("heat",)`` or
+    ``("heat", "cool")`` (a reversible unit; :func:`hvaclab.design.seasons.auto_modes` gives
+    those a period calls for)."""
+    heating_band: ComfortBand = field(default_factory=lambda: HEATING_DEFINITIONS["study"])
+    """The heating season's band (used where the unit heats)."""
+    changeover: ChangeoverSettings = field(default_factory=ChangeoverSettings)
+    """Deadband and minimum time of the mode changeover (a unit that heats and cools)."""
 
     def __post_init__(self) -> None:
         for name, kind in (("weather", Weather), ("house", HouseParams),
                            ("heat_pump", HeatPumpParams), ("band", ComfortBand),
-                           ("forecast", ForecastSpec)):  # fmt: skip
+                           ("forecast", ForecastSpec), ("heating_band", ComfortBand),
+                           ("changeover", ChangeoverSettings)):  # fmt: skip
             if not isinstance(getattr(self, name), kind):
                 raise ConfigError(
                     f"Scenario.{name} must be a {kind.__name__}, "
@@ -86,6 +98,42 @@ class Scenario:
             raise ConfigError(f"Scenario.seed must be an int, got {self.seed!r}")
         object.__setattr__(self, "dt", check_step(self.dt, self.weather.duration))
         object.__setattr__(self, "warmup_hours", check_warmup(self.warmup_hours, self.dt))
+        modes = check_modes(self.modes, "Scenario.modes")
+        object.__setattr__(self, "modes", modes)
+        if "heat" in modes and not self.heat_pump.reversible:
+            raise ConfigError("Scenario.modes heat: this unit only cools (reversible = false)")
+        if len(modes) == 2:
+            SeasonalComfort(self.heating_band, self.band)  # the two must go together
+
+    @property
+    def heats(self) -> bool:
+        """Whether the unit heats in this scenario."""
+        return "heat" in self.modes
+
+    @property
+    def seasons(self) -> SeasonalComfort | None:
+        """The two bands of a scenario that heats and cools (None otherwise)."""
+        return SeasonalComfort(self.heating_band, self.band) if len(self.modes) == 2 else None
+
+    @property
+    def score_band(self) -> ComfortBand:
+        """The band the KPIs are scored on.
+
+        The cooling band cooling only (as before), the heating band heating only, the year's
+        band (:attr:`SeasonalComfort.year`) heating and cooling.
+        """
+        if self.modes == ("cool",):
+            return self.band
+        if self.modes == ("heat",):
+            return self.heating_band
+        return SeasonalComfort(self.heating_band, self.band).year
+
+    def build_context(self) -> dict[str, Any]:
+        """What :func:`hvaclab.design.build` takes from the scenario besides the plant."""
+        if not self.heats:
+            return {"band": self.band}
+        return {"band": self.band, "modes": self.modes, "heating_band": self.heating_band,
+                "changeover": self.changeover}  # fmt: skip
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (checked as a new scenario)."""
@@ -147,5 +195,9 @@ class Scenario:
             "warmup_hours": self.warmup_hours,
             "seed": self.seed,
         }
+        if self.heats:  # a scenario that only cools keeps the fingerprint it always had
+            out["modes"] = list(self.modes)
+            out["heating_band"] = self.heating_band.to_dict()
+            out["changeover"] = self.changeover.to_dict()
         out["hash"] = settings_hash(out)
         return out

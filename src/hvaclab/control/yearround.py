@@ -1,0 +1,115 @@
+"""
+A controller of each mode and a changeover: one controller that heats and cools.
+
+:class:`YearRound` holds one controller per mode (each built for its season's band and, for a
+model-based one, on its mode's model) and a changeover (:mod:`hvaclab.control.changeover`).
+Each period the changeover picks the mode, the mode's controller gives the command, and
+:meth:`YearRound.mode` tells the closed loop the mode to run the unit in. The other mode's
+controller is stepped too, with an observation of its own actuator stopped (``command`` 0,
+``running`` False): its state (an integrator, a Kalman filter) follows the house while it
+waits, and the other mode's heat is, to it, a disturbance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+from hvaclab.control.base import Controller, command_min_of
+from hvaclab.control.changeover import UNIT_MODES, Changeover, ScheduleChangeover
+from hvaclab.errors import ConfigError
+
+__all__ = ["YearRound"]
+
+
+class YearRound(Controller):
+    """
+    One controller per mode and a changeover between them.
+
+    Parameters
+    ----------
+    controllers : mapping of str to Controller
+        The controller of each mode (``"heat"``, ``"cool"``, or both), sharing an id and a
+        sampling period.
+    changeover : Changeover or ScheduleChangeover
+        Chooses the mode each period (with one controller, usually a schedule of its mode).
+    """
+
+    def __init__(
+        self,
+        controllers: Mapping[str, Controller],
+        changeover: Changeover | ScheduleChangeover,
+    ):
+        if not controllers or not set(controllers) <= set(UNIT_MODES):
+            raise ConfigError(f"YearRound needs controllers for some of {UNIT_MODES}")
+        for inner in controllers.values():
+            if not isinstance(inner, Controller):
+                raise ConfigError("YearRound's controllers must follow the Controller protocol")
+        ids = {c.id for c in controllers.values()}
+        periods = {float(c.sample_time) for c in controllers.values()}
+        if len(periods) != 1:
+            raise ConfigError(f"YearRound's controllers sample at different periods {periods}")
+        if not isinstance(changeover, Changeover | ScheduleChangeover):
+            raise ConfigError("YearRound needs a Changeover or a ScheduleChangeover")
+        self.controllers = dict(controllers)
+        self.changeover = changeover
+        self.id = ids.pop() if len(ids) == 1 else "+".join(sorted(ids))
+        self.sample_time = periods.pop()
+        self.horizon = max(c.horizon for c in controllers.values())
+        #: The cooling controller, else the heating one (what provenance and the smallest
+        #: command are read from, as of a wrapper's ``inner``).
+        self.inner = self.controllers.get("cool", self.controllers.get("heat"))
+        self.reset()
+
+    @property
+    def command_min(self) -> float | None:
+        """The smallest running command of the mode controllers [-] (the largest of theirs)."""
+        values = [command_min_of(c) for c in self.controllers.values()]
+        known = [v for v in values if v is not None]
+        return max(known) if known else None
+
+    def reset(self, *, seed=None):
+        """Reset every mode's controller and the changeover."""
+        for inner in self.controllers.values():
+            inner.reset(seed=seed)
+        self.changeover.reset()
+        self._mode = next(iter(self.controllers))
+        self._info: dict[str, float] = {}
+
+    def step(self, observation, forecast):
+        """The command of the mode the changeover picks [-] (:meth:`mode` gives the mode)."""
+        mode = self.changeover.update(observation)
+        if mode not in self.controllers:  # a schedule of a mode this unit has no controller for
+            raise ConfigError(f"the changeover asks for {mode!r}; the controllers are "
+                              f"{sorted(self.controllers)}")  # fmt: skip
+        stopped = None
+        command = 0.0
+        for name, inner in self.controllers.items():
+            seen = observation
+            if name != observation.get("mode", "cool") or name != mode:
+                if stopped is None:
+                    stopped = _stopped(observation)
+                seen = stopped
+            value = inner.step(seen, forecast)
+            if name == mode:
+                command = value
+                self._info = {**inner.info(), "heating": 1.0 if mode == "heat" else 0.0,
+                              "changeovers": float(self.changeover.changes)}  # fmt: skip
+        self._mode = mode
+        return command
+
+    def mode(self) -> str:
+        """The mode of the last command: ``"heat"`` or ``"cool"``."""
+        return self._mode
+
+    def info(self):
+        """The active controller's signals, ``heating`` (1 heating, 0 cooling) and the changes."""
+        return dict(self._info)
+
+
+def _stopped(observation):
+    """The observation as a controller whose actuator did not run sees it."""
+    fields = {"command": 0.0, "running": False, "speed": 0.0}
+    if dataclasses.is_dataclass(observation) and not isinstance(observation, type):
+        return dataclasses.replace(observation, **fields)
+    return {**dict(observation), **fields}
