@@ -16,6 +16,7 @@ from hvaclab.control.classical import (
     check_mode,
 )
 from hvaclab.control.economic import EconomicSettings, make_economic
+from hvaclab.control.economic_year import YearEconomicModels, make_economic_year
 from hvaclab.control.mpc import MPC, MpcSettings
 from hvaclab.control.registry import ControllerSpec, register
 from hvaclab.model.statespace import StateSpaceModel
@@ -78,6 +79,13 @@ def _mpc_gradient(
     band = settings.get("band")
     inner = _mpc(model, command_min, mode, **settings)
     return GradientShutdown(inner, delta=delta, band=band, mode=mode)
+
+
+def _economic(models: Any, **settings: Any) -> Controller:
+    """``mpc-economic``: the cooling MPC, or the year's that heats too (from its models)."""
+    if isinstance(models, YearEconomicModels):
+        return make_economic_year(models, **settings)
+    return make_economic(models, **settings)
 
 
 def _settings_check(cls: type) -> Any:
@@ -161,7 +169,7 @@ register(
 register(
     ControllerSpec(
         "mpc-economic",
-        make_economic,
+        _economic,
         design="economic_models",
         forecast=True,
         cost=2.0,

@@ -28,21 +28,34 @@ from hvaclab.design.builder import build, cached_design, clear_design_cache
 from hvaclab.design.experiments import identification, run_excitation
 from hvaclab.design.models import ECONOMIC_INPUTS, N_EXPERIMENTS, economic_models, mpc_model
 from hvaclab.design.pi import PIGains, fit_fopdt, simc_pi, step_response, tune_pi
-from hvaclab.design.records import DESIGNS, Design, design, model_file_design, register_design
+from hvaclab.design.records import (
+    DESIGNS,
+    JOINT_DESIGNS,
+    Design,
+    design,
+    model_file_design,
+    register_design,
+)
+from hvaclab.design.seasons import auto_modes, check_season, season_plant
+from hvaclab.design.year_models import economic_year_models
 from hvaclab.plant.fingerprint import plant_fingerprint
 
 __all__ = [
     "DESIGNS",
     "ECONOMIC_INPUTS",
+    "JOINT_DESIGNS",
     "N_EXPERIMENTS",
     "Design",
     "EconomicModels",
     "PIGains",
+    "auto_modes",
     "build",
     "cached_design",
+    "check_season",
     "clear_design_cache",
     "design",
     "economic_models",
+    "economic_year_models",
     "fit_fopdt",
     "identification",
     "model_file_design",
@@ -50,6 +63,7 @@ __all__ = [
     "plant_fingerprint",
     "register_design",
     "run_excitation",
+    "season_plant",
     "simc_pi",
     "step_response",
     "tune_pi",
