@@ -72,7 +72,8 @@ def _same_kpis(a: dict, b: dict, what: str) -> None:
     for key, value in a.items():
         if key in TIMING_KPIS:
             continue  # the computer's, not the run's
-        assert b[key] == pytest.approx(value, rel=1e-12, abs=1e-12, nan_ok=True), (what, key)
+        got = float("nan") if b[key] is None else b[key]  # JSON writes NaN as null
+        assert got == pytest.approx(value, rel=1e-12, abs=1e-12, nan_ok=True), (what, key)
 
 
 def test_the_benchmark_runs_the_cases(scenario, cases, built):

@@ -27,8 +27,9 @@ from hvaclab.comfort import ComfortBand
 from hvaclab.control import reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
 from hvaclab.design import Design, cached_design, identification, plant_fingerprint
-from hvaclab.design.builder import remember
+from hvaclab.design.builder import design_jobs, is_year_round, remember
 from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
+from hvaclab.design.records import design_key
 from hvaclab.errors import ConfigError
 from hvaclab.ident.pipeline import IdentificationResult
 from hvaclab.parallel import fork_map
@@ -91,7 +92,8 @@ class BenchmarkResult:
     free_floating: Kpis | None = None
     """The house without cooling over the test window (after the same warm-up without
     cooling), scored on the band: the cold discomfort no cooling-only controller can prevent
-    (:meth:`kpi_table`'s ``discomfort_attributable``)."""
+    (:meth:`kpi_table`'s ``discomfort_attributable``; for a heating-only unit the warm
+    discomfort; where the unit heats and cools, nothing is discounted)."""
     runout_weather: str = ""
     """The end-state run-outs' weather: ``"following data"`` or ``"last day repeated"``
     (:func:`~hvaclab.weather.core.with_runout`)."""
@@ -106,8 +108,13 @@ class BenchmarkResult:
 
     @property
     def band(self) -> ComfortBand:
-        """The comfort band of the KPIs."""
-        return self.scenario.band
+        """The comfort band of the KPIs (:attr:`Scenario.score_band`)."""
+        return self.scenario.score_band
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        """The modes the unit ran in (the scenario's)."""
+        return self.scenario.modes
 
     @property
     def forecast(self) -> str:
@@ -183,12 +190,12 @@ class BenchmarkResult:
         :func:`attributable_discomfort`).
         """
         out = {}
-        free_cold = self.free_floating.discomfort_cold if self.free_floating else None
+        free = self.free_floating
         for cid, k in self.kpis.items():
             row: dict[str, float] = k.to_dict()
-            if free_cold is not None:
-                row["discomfort_attributable"] = attributable_discomfort(
-                    k.discomfort_hot, k.discomfort_cold, free_cold
+            if free is not None and len(self.modes) == 1:
+                row["discomfort_attributable"] = own_discomfort(
+                    k.discomfort_hot, k.discomfort_cold, free, self.modes[0]
                 )
             end = self.end_states.get(cid)
             if end is not None:
@@ -201,11 +208,24 @@ class BenchmarkResult:
 
     @property
     def cold_without_cooling(self) -> bool:
-        """Whether the house falls below the band without cooling.
+        """Whether the house falls below the band without cooling, the unit cooling only.
 
         Then a controller's own discomfort, ``discomfort_attributable``, is less than all of it.
         """
-        return self.free_floating is not None and self.free_floating.discomfort_cold > 0.0
+        free = self.free_floating
+        return self.modes == ("cool",) and free is not None and free.discomfort_cold > 0.0
+
+    @property
+    def discounted(self) -> bool:
+        """Whether a controller's own discomfort is less than all of it.
+
+        A cooling-only unit's cold, or a heating-only unit's warmth, that the house has without
+        the unit is not counted; a unit that heats and cools answers for all of it.
+        """
+        free = self.free_floating
+        if free is None or len(self.modes) != 1:
+            return False
+        return (free.discomfort_cold if self.modes == ("cool",) else free.discomfort_hot) > 0.0
 
     def comfort_limit(self, max_discomfort: float) -> float:
         """The recommendation's limit over this period [K h].
@@ -223,7 +243,7 @@ class BenchmarkResult:
         for name, d in self.designs.items():
             record = d.provenance()
             record["designed_on_simulated_plant"] = d.plant.get("hash") == self.plant.get("hash")
-            record["controllers"] = [c for c in self.runs if spec(c).design == name]
+            record["controllers"] = [c for c in self.runs if spec(c).design == d.name]
             record["order"] = model_order(d.result)
             out[name] = record
         return out
@@ -243,6 +263,18 @@ def attributable_discomfort(hot: float, cold: float, free_cold: float) -> float:
     controller's.
     """
     return hot + max(0.0, cold - free_cold)
+
+
+def own_discomfort(hot: float, cold: float, free: Kpis, mode: str) -> float:
+    """
+    The discomfort a single-mode controller answers for [K h].
+
+    Cooling only, :func:`attributable_discomfort`; heating only, its mirror: all of it below
+    the band, and above it only what lies beyond the free-floating house's (``free``).
+    """
+    if mode == "cool":
+        return attributable_discomfort(hot, cold, free.discomfort_cold)
+    return cold + max(0.0, hot - free.discomfort_hot)
 
 
 def run_benchmark(
@@ -310,7 +342,8 @@ def run_benchmark(
         check_resample(resample_step, scenario.dt)
     long_run = season.is_long(weather.duration / SECONDS_PER_HOUR)
     warmup_s = scenario.warmup_seconds
-    band = scenario.band
+    band = scenario.score_band
+    year_round = is_year_round(scenario.modes)
     tick = progress or (lambda label: None)
     provider = scenario.provider()
     plant = scenario.plant()
@@ -319,14 +352,17 @@ def run_benchmark(
     # independent experiments and may run on forked workers (workers_for_designs), but on two
     # cores that is slower: the identification's least squares already use both (BLAS).
     given = dict(designs or {})
-    names = list(dict.fromkeys(spec(c).design for c in ids if spec(c).design is not None))
-    names = [name for name in names if name not in given]
+    if year_round and given:
+        raise ConfigError("a model file serves a run that only cools; this one heats")
+    needed = {cid: design_jobs(cid, scenario.modes) for cid in ids}
+    wanted = list(dict.fromkeys(job for jobs in needed.values() for job in jobs))
+    wanted = [job for job in wanted if job[0] not in given]
 
-    def design_one(name: str | None) -> tuple[Any, Exception | None]:
+    def design_one(job: tuple[str, tuple[str, ...] | None] | None) -> tuple[Any, Exception | None]:
         try:
-            if name is None:
+            if job is None:
                 return identification(plant, "step"), None
-            return cached_design(name, plant), None
+            return cached_design(job[0], plant, modes=job[1]), None
         except Exception as exc:
             return None, exc
 
@@ -334,26 +370,28 @@ def run_benchmark(
     done = dict(given)
     failures: dict[str, str] = {}
     design_errors: dict[str, str] = {}
-    jobs = [None, *names]
+    jobs = [None, *wanted]
     outcomes = (
-        (design_one(name) for name in jobs)  # lazily: each tick right after its design
+        (design_one(job) for job in jobs)  # lazily: each tick right after its design
         if (workers_for_designs or 1) == 1
         else fork_map(design_one, jobs, workers_for_designs)
     )
-    for name, (value, error) in zip(jobs, outcomes, strict=True):
-        if name is None:
+    for job, (value, error) in zip(jobs, outcomes, strict=True):
+        if job is None:
             if error is not None:
                 raise error  # as it would have been raised here
             study = value
             if on_study is not None:
                 on_study(value)
             tick("identification (study)")
-        elif error is not None:
-            design_errors[name] = f"design {name} failed: {_error_text(error)}"
+            continue
+        key = design_key(*job)
+        if error is not None:
+            design_errors[key] = f"design {key} failed: {_error_text(error)}"
         else:
-            done[name] = value
+            done[key] = value
             remember(value)  # a forked worker's design, for build() here
-            tick(f"design ({name})")
+            tick(f"design ({key})")
 
     # The house without cooling (warm-up included): the cold discomfort no cooling-only
     # controller can prevent, which the ranking does not count against it.
@@ -368,9 +406,10 @@ def run_benchmark(
     def run_one(cid: str) -> dict[str, Any]:
         """One controller's case and everything computed from it at the plant step."""
         name = spec(cid).design
+        # A run that heats builds from the cached designs of each mode (build() finds them).
+        design = done.get(name) if name is not None and not year_round else None
         try:
-            case = run_case(scenario, cid, settings=own.get(cid), plant=plant,
-                            design=done.get(name) if name is not None else None,
+            case = run_case(scenario, cid, settings=own.get(cid), plant=plant, design=design,
                             provider=provider)  # fmt: skip
             start = case.test_run.plant.timeseries.iloc[0]
             outs = runouts.of_run(start, case.run.plant.final)
@@ -389,9 +428,10 @@ def run_benchmark(
 
     runnable = []
     for cid in ids:
-        name = spec(cid).design
-        if name in design_errors:
-            failures[cid] = design_errors[name]
+        keys = [design_key(*job) for job in needed[cid]]
+        failed = [design_errors[k] for k in keys if k in design_errors]
+        if failed:
+            failures[cid] = failed[0]
             tick(f"{cid} (failed)")
         else:
             runnable.append(cid)

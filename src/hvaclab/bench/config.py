@@ -14,9 +14,18 @@ Example::
     ua_cond = 1800.0
 
     [comfort]                # or name = "en16798-1-ii" (hvaclab.comfort.COMFORT_DEFINITIONS)
-    lower = 23.0
+    lower = 23.0             # the cooling season's band (or a [comfort.cooling] table)
     upper = 26.0
     basis = "air"            # or "operative"
+
+    [comfort.heating]        # the heating season's band (default 20-25 °C)
+    lower = 20.0
+    upper = 24.0
+
+    [changeover]             # a unit that heats and cools
+    modes = "heat,cool"      # or "cool", "heat"; default: what the period calls for
+    deadband = 2.0           # K
+    min_hours = 1.0          # h
 
     [controllers.pi-hysteresis]
     kp = 0.9
@@ -31,9 +40,16 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hvaclab.comfort import ComfortBand, comfort_from_table, default_band
+from hvaclab.comfort import (
+    HEATING_DEFINITIONS,
+    ComfortBand,
+    default_band,
+    seasonal_comfort_from_table,
+)
 from hvaclab.control import registered
+from hvaclab.control.changeover import ChangeoverSettings, check_modes
 from hvaclab.control.registry import check_settings
+from hvaclab.design.seasons import auto_modes
 from hvaclab.errors import ConfigError
 from hvaclab.io import read_toml
 from hvaclab.plant.heat_pump import HeatPumpParams
@@ -41,7 +57,7 @@ from hvaclab.plant.house import HouseParams
 from hvaclab.sim.scenario import Scenario
 from hvaclab.weather import Weather
 
-SECTIONS = ("house", "heat_pump", "comfort", "controllers")
+SECTIONS = ("house", "heat_pump", "comfort", "changeover", "controllers")
 
 
 @dataclass(frozen=True)
@@ -53,9 +69,16 @@ class BenchmarkConfig:
     heat_pump: HeatPumpParams = field(default_factory=HeatPumpParams)
     """The unit."""
     band: ComfortBand = field(default_factory=default_band)
-    """Comfort band (KPIs, and the controllers that use one)."""
+    """Comfort band (KPIs, and the controllers that use one); the cooling season's."""
     controllers: dict = field(default_factory=dict)
     """Settings per controller id (passed to :func:`hvaclab.design.build`)."""
+    heating_band: ComfortBand = field(default_factory=lambda: HEATING_DEFINITIONS["study"])
+    """The heating season's band."""
+    changeover: ChangeoverSettings = field(default_factory=ChangeoverSettings)
+    """The changeover's deadband and minimum time."""
+    modes: tuple[str, ...] | None = None
+    """The modes the unit runs in; None: those the period calls for
+    (:func:`hvaclab.design.seasons.auto_modes`)."""
 
     def scenario(self, weather: Weather, **fields) -> Scenario:
         """
@@ -69,7 +92,11 @@ class BenchmarkConfig:
             The scenario's other fields (``dt``, ``warmup_hours``, ``warmup_source``,
             ``forecast``, ``seed``).
         """
-        return Scenario(weather, self.house, self.heat_pump, self.band, **fields)
+        if "modes" not in fields:
+            fields["modes"] = self.modes or auto_modes(weather, self.heat_pump)
+        return Scenario(weather, self.house, self.heat_pump, self.band,
+                        heating_band=self.heating_band, changeover=self.changeover,
+                        **fields)  # fmt: skip
 
 
 def _build(cls, values: dict, section: str, path: Path):
@@ -117,9 +144,21 @@ def load_config(path) -> BenchmarkConfig:
             check_settings(cid, settings)
         except ConfigError as exc:
             raise ConfigError(f"{path}: [controllers.{cid}] {exc}") from None
+    band, heating = seasonal_comfort_from_table(data.get("comfort", {}), f"{path}: [comfort]")
+    changeover = dict(data.get("changeover", {}))
+    if not isinstance(data.get("changeover", {}), dict):
+        raise ConfigError(f"{path}: [changeover] must be a table")
+    modes = changeover.pop("modes", None)
+    try:
+        modes = check_modes(modes, "[changeover] modes") if modes is not None else None
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
     return BenchmarkConfig(
         house=_build(HouseParams, data.get("house", {}), "house", path),
         heat_pump=_build(HeatPumpParams, data.get("heat_pump", {}), "heat_pump", path),
-        band=comfort_from_table(data.get("comfort", {}), f"{path}: [comfort]"),
+        band=band,
         controllers=controllers,
+        heating_band=heating,
+        changeover=_build(ChangeoverSettings, changeover, "changeover", path),
+        modes=modes,
     )

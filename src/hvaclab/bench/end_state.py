@@ -29,6 +29,10 @@ run-out's COP).
 The rule it replaces priced the heat stored over the period beyond the reference's at the run's
 own COP, as if all of it came back as load; the run-outs show that part of it leaks out first
 (docs/study-comparison.md gives both rules on the default benchmark).
+
+Where the unit heats, the common controller heats too (the reference in both modes, its bands
+the scenario's, held lower both), and stored heat the run-outs leave unsettled is worth less
+electricity, not more, where they end heating: it saves heat the unit would have delivered.
 """
 
 from __future__ import annotations
@@ -86,7 +90,9 @@ class RunOut:
     temp_mass: float
     """Mass temperature at its end. [°C]"""
     cop: float
-    """Cooling over electricity of the run-out. [-]"""
+    """Cooling and heat delivered over electricity of the run-out. [-]"""
+    heating: bool = False
+    """Whether the run-out ended heating (its unsettled stored heat then saves energy)."""
 
 
 @dataclass(frozen=True)
@@ -175,18 +181,18 @@ class RunOuts:
         self.scenario = scenario
         self.plant = Plant(scenario.house, scenario.heat_pump, weather, dt=scenario.dt)
         own = dict((settings or {}).get(reference_id()) or {})
-        band = scenario.band
+        context = scenario.build_context()
         setpoint = own.get("setpoint")
         if setpoint is not None:  # a set-point of its own: that, lower
-            lower, band_lower = {**own, "setpoint": float(setpoint) - SHIFT}, band
-        else:  # the set-point follows the band: the band, lower
+            lower, context_lower = {**own, "setpoint": float(setpoint) - SHIFT}, context
+        else:  # the set-point follows the band: the bands, lower
             lower = own
-            band_lower = dataclasses.replace(
-                band, lower=band.lower - SHIFT, upper=band.upper - SHIFT, name=""
-            )
+            context_lower = {**context, "band": _lowered(scenario.band)}
+            if "heating_band" in context:
+                context_lower["heating_band"] = _lowered(scenario.heating_band)
         self.controllers = {
-            COMMON[0]: build(reference_id(), self.plant, own, band=band)[0],
-            COMMON[1]: build(reference_id(), self.plant, lower, band=band_lower)[0],
+            COMMON[0]: build(reference_id(), self.plant, own, **context)[0],
+            COMMON[1]: build(reference_id(), self.plant, lower, **context_lower)[0],
         }
         self._done: dict[tuple[str, PlantState], RunOut] = {}
 
@@ -200,13 +206,15 @@ class RunOuts:
             summary = result.summary()
             final = result.final
             energy = float(summary["energy_elec"])
+            delivered = float(summary["energy_cool"]) + float(summary.get("energy_heat", 0.0))
             held = stored_heat(final, self.plant.network, self.scenario.house.moisture_capacity)
             self._done[key] = RunOut(
                 energy=energy,
                 stored=held / JOULES_PER_KWH,
                 temp_in=float(final["temp_in"]),
                 temp_mass=float(final["temp_mass"]),
-                cop=float(summary["energy_cool"]) / energy if energy > 0 else math.nan,
+                cop=delivered / energy if energy > 0 else math.nan,
+                heating=bool(result.timeseries["mode"].to_numpy()[-1] == 1),
             )
         return self._done[key]
 
@@ -226,6 +234,11 @@ class RunOuts:
         """
         s, e = house_state(start), house_state(end)
         return {cid: (self.run(s, cid), self.run(e, cid)) for cid in self.controllers}
+
+
+def _lowered(band):
+    """A band :data:`SHIFT` lower (a band of one's own: no name)."""
+    return dataclasses.replace(band, lower=band.lower - SHIFT, upper=band.upper - SHIFT, name="")
 
 
 def end_state_corrections(
@@ -254,7 +267,8 @@ def end_state_corrections(
     -----
     Under each common controller :math:`K`, :math:`V_c = E(e_c) - E(s_c) + (S(e_c) -
     S(s_c)) / COP` with :math:`S` the stored heat at the run-outs' end (what they left
-    unsettled, priced at the reference's end run-out's COP), and
+    unsettled, priced at the reference's end run-out's COP; negative where that run-out ends
+    heating: the heat left saves heating), and
     :math:`\Delta E_c = V_c - V_{ref}`. The correction is the one under ``COMMON[0]``; the
     uncertainty half its difference from the one under ``COMMON[1]`` plus the unsettled part.
     """
@@ -269,11 +283,13 @@ def end_state_corrections(
         for controller, (start, end) in runouts[cid].items():
             ref_start, ref_end = ref_runouts[controller]
             cop = ref_end.cop if math.isfinite(ref_end.cop) and ref_end.cop > 0 else 1.0
+            if ref_end.heating:
+                cop = -cop  # heat left in the house saves heating
             left = (end.stored - start.stored) - (ref_end.stored - ref_start.stored)
             energy = (end.energy - start.energy) - (ref_end.energy - ref_start.energy)
             deltas[controller] = energy + left / cop
             if controller == main:
-                unsettled = abs(left) / cop
+                unsettled = abs(left / cop)
                 ends = (start, end, ref_start, ref_end)
                 met = all(
                     abs(a.temp_in - b.temp_in) <= MEET_TOLERANCE

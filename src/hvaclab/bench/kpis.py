@@ -5,6 +5,12 @@ Definitions follow BOPTEST (REFERENCE section 7) where it has one: integrals by 
 rule from the start of the run (no warm-up), discomfort in K h outside the comfort band,
 peak demand as the highest 15-minute average. The study's own figures (mean electrical power,
 mean indoor temperature, mean cooling) are included so its Table 4 can be compared.
+
+A run whose unit heats is split by the unit's mode at each step (the time series' ``mode``):
+heat delivered and cooling delivered, the electricity of each mode's steps (standby and the
+crankcase heater count to the mode the valve is in), the seasonal COP of each, the heat that
+defrosts put into the outdoor coil, and the changes of mode. Too warm and too cold are the
+degree-hours above and below the band (``discomfort_hot``, ``discomfort_cold``).
 """
 
 from __future__ import annotations
@@ -20,10 +26,11 @@ from hvaclab.units import JOULES_PER_KWH, SECONDS_PER_HOUR, WATTS_PER_KW
 
 #: Window of the peak-demand KPI (BOPTEST: 15-minute bins from the start). [s]
 PEAK_WINDOW = 900.0
+NAN = float("nan")
 
 
-def _kpi(unit: str, doc: str) -> Any:
-    return field(metadata={"unit": unit, "doc": doc})
+def _kpi(unit: str, doc: str, **default: Any) -> Any:
+    return field(metadata={"unit": unit, "doc": doc}, **default)
 
 
 @dataclass(frozen=True)
@@ -31,7 +38,7 @@ class Kpis:
     """The indicators of one closed-loop run (:func:`kpis`); units in each field's metadata."""
 
     energy_elec: float = _kpi("kWh", "electrical energy")
-    energy_cool: float = _kpi("kWh", "cooling delivered, sensible + latent")
+    energy_cool: float = _kpi("kWh", "cooling delivered, sensible + latent, in cooling mode")
     power_elec_mean: float = _kpi("kW", "mean electrical power")
     power_cool_mean: float = _kpi("kW", "mean cooling power")
     temp_in_mean: float = _kpi("°C", "mean indoor air temperature")
@@ -46,7 +53,7 @@ class Kpis:
     power_elec_peak_15min: float = _kpi("kW", "highest 15-minute mean electrical power")
     compressor_starts: int = _kpi("-", "off-to-on transitions")
     speed_travel: float = _kpi("-", "sum of absolute command changes")
-    cop_mean: float = _kpi("-", "energy_cool / energy_elec")
+    cop_mean: float = _kpi("-", "(energy_cool + energy_heat) / energy_elec")
     cop_p10: float = _kpi("-", "10th percentile of the COP while running")
     cop_p90: float = _kpi("-", "90th percentile of the COP while running")
     heat_stored_change: float = _kpi(
@@ -54,6 +61,20 @@ class Kpis:
     )
     solve_time_us_p50: float = _kpi("us", "median wall time of a controller call")
     solve_time_us_p99: float = _kpi("us", "99th percentile of the controller call time")
+    energy_heat: float = _kpi("kWh", "heat delivered in heating mode (defrosts' cold counted)",
+                              default=0.0)  # fmt: skip
+    energy_elec_cool: float = _kpi("kWh", "electrical energy of the steps in cooling mode",
+                                   default=0.0)  # fmt: skip
+    energy_elec_heat: float = _kpi("kWh", "electrical energy of the steps in heating mode",
+                                   default=0.0)  # fmt: skip
+    cop_cool: float = _kpi("-", "energy_cool / energy_elec_cool (seasonal COP cooling)",
+                           default=float("nan"))  # fmt: skip
+    cop_heat: float = _kpi("-", "energy_heat / energy_elec_heat (seasonal COP heating)",
+                           default=float("nan"))  # fmt: skip
+    energy_defrost: float = _kpi("kWh", "heat the defrosts put into the outdoor coil",
+                                 default=0.0)  # fmt: skip
+    defrosts: int = _kpi("-", "defrosts started", default=0)
+    changeovers: int = _kpi("-", "changes of the unit's mode (heating, cooling)", default=0)
 
     def to_pandas(self) -> pd.Series:
         """The KPIs as a Series (index: the KPI names; ``attrs["units"]``: their units)."""
@@ -206,7 +227,8 @@ def kpis(
     temp = ts["temp_in"].to_numpy()
     scored = ts[band.column].to_numpy()  # air or operative temperature, as the band says
     e_elec = energy(p, dt)
-    e_cool = energy(q, dt)
+    modes = mode_split(ts, dt)
+    e_cool = modes.pop("energy_cool")
     hot, cold = discomfort(scored, band, dt)
     outside = np.maximum(scored - band.upper, band.lower - scored)
     rel_hum = ts["rel_hum_in"].to_numpy()
@@ -233,13 +255,66 @@ def kpis(
         power_elec_peak_15min=peak_demand(p, dt),
         compressor_starts=compressor_starts(ts["running"].to_numpy()),
         speed_travel=float(np.abs(np.diff(command)).sum()),
-        cop_mean=e_cool / e_elec if e_elec > 0 else float("nan"),
+        cop_mean=(e_cool + modes["energy_heat"]) / e_elec if e_elec > 0 else float("nan"),
         cop_p10=cop_low,
         cop_p90=cop_high,
         heat_stored_change=float(heat_stored_change),
         solve_time_us_p50=p50,
         solve_time_us_p99=p99,
+        **modes,
     )
+
+
+def mode_split(timeseries: pd.DataFrame, dt: float) -> dict[str, Any]:
+    """
+    The KPIs of each mode: energies, seasonal COPs, defrosts and changeovers.
+
+    Parameters
+    ----------
+    timeseries : DataFrame
+        Plant time series (``mode`` 0 cooling, 1 heating; without it, all cooling).
+    dt : float
+        Plant step. [s]
+
+    Returns
+    -------
+    dict
+        ``energy_cool``, ``energy_heat``, ``energy_elec_cool``, ``energy_elec_heat`` [kWh],
+        ``cop_cool``, ``cop_heat`` [-] (NaN where the mode delivered nothing),
+        ``energy_defrost`` [kWh], ``defrosts`` and ``changeovers`` [-]. The two modes'
+        electricity adds up to the run's (the same step sums, partitioned).
+    """
+    p = timeseries["power_elec"].to_numpy()
+    q = timeseries["power_cool"].to_numpy()
+    if "mode" not in timeseries:  # a series of a cooling-only run
+        e_elec, e_cool = energy(p, dt), energy(q, dt)
+        return {"energy_cool": e_cool, "energy_heat": 0.0, "energy_elec_cool": e_elec,
+                "energy_elec_heat": 0.0, "cop_cool": e_cool / e_elec if e_elec > 0 else NAN,
+                "cop_heat": NAN, "energy_defrost": 0.0, "defrosts": 0,
+                "changeovers": 0}  # fmt: skip
+    heating = timeseries["mode"].to_numpy() == 1
+    cooling = ~heating
+    e_cool = energy(q[cooling], dt) if heating.any() else energy(q, dt)
+    e_heat = energy(timeseries["power_heat"].to_numpy()[heating], dt) if heating.any() else 0.0
+    e_elec_heat = energy(p[heating], dt) if heating.any() else 0.0
+    e_elec_cool = energy(p[cooling], dt) if heating.any() else energy(p, dt)
+    defrost = timeseries["defrost"].to_numpy() if "defrost" in timeseries else None
+    return {
+        "energy_cool": e_cool,
+        "energy_heat": e_heat,
+        "energy_elec_cool": e_elec_cool,
+        "energy_elec_heat": e_elec_heat,
+        # A mode that delivered nothing has no COP (its valve position drew standby only).
+        "cop_cool": e_cool / e_elec_cool if e_elec_cool > 0 and e_cool > 0 else NAN,
+        "cop_heat": e_heat / e_elec_heat if e_elec_heat > 0 and e_heat > 0 else NAN,
+        "energy_defrost": (
+            energy(timeseries["power_defrost"].to_numpy(), dt)
+            if "power_defrost" in timeseries
+            else 0.0
+        ),
+        "defrosts": compressor_starts(defrost) if defrost is not None else 0,
+        "changeovers": int(np.count_nonzero(heating[1:] != heating[:-1])),
+    }
 
 
 #: Compressor starts per day above which a run is flagged as short cycling: 48 a day is a

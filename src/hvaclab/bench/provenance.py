@@ -24,6 +24,7 @@ from hvaclab import __version__
 from hvaclab.comfort import ComfortBand
 from hvaclab.control import spec
 from hvaclab.control.economic import EconomicModels
+from hvaclab.control.economic_year import YearEconomicModels
 from hvaclab.io import settings_hash
 from hvaclab.model import StateSpaceModel
 from hvaclab.units import SECONDS_PER_HOUR
@@ -96,6 +97,15 @@ def model_order(result: Any) -> dict[str, Any]:
             "power_model": type(result.power).__name__,
             "fit_test_pct": float(result.fit_test_pct),
         }
+    if isinstance(result, YearEconomicModels):
+        return {
+            "temperature_model": model_order(result.model),
+            "power_models": {"cool": type(result.power_cool).__name__,
+                             "heat": type(result.power_heat).__name__},
+            "fit_test_pct": float(result.fit_test_pct),
+        }  # fmt: skip
+    if isinstance(result, dict):  # one result per mode
+        return {str(mode): model_order(part) for mode, part in result.items()}
     return {"type": type(result).__name__}
 
 

@@ -8,6 +8,11 @@ same functions run on each calendar month of the test window (local time of the 
 the months' energies add up to the season's. The written time series of a long run are
 resampled (:func:`resample`): each value the mean over its interval of the plant steps in it,
 so energies integrate exactly as at the plant step.
+
+A run whose unit heats has its months split by mode (heat and cooling delivered, each mode's
+electricity and seasonal COP, defrosts, changeovers), and :func:`season_table` sums the months
+into the year's seasons (meteorological: December to February is winter in the northern
+hemisphere, summer in the southern) for a verdict per season (:func:`season_verdicts`).
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from hvaclab.bench.kpis import energy, kpis
+from hvaclab.bench.ranking import comfort_limit, recommend
 from hvaclab.comfort import ComfortBand
 from hvaclab.errors import ConfigError
 from hvaclab.ranges import check_resample
@@ -44,7 +50,26 @@ MONTHLY_UNITS = {
     "starts_per_day": "1/d",
     "power_elec_peak_15min": "kW",
     "temp_in_mean": "°C",
+    "energy_heat": "kWh",
+    "energy_elec_heat": "kWh",
+    "energy_elec_cool": "kWh",
+    "cop_heat": "-",
+    "cop_cool": "-",
+    "energy_defrost": "kWh",
+    "defrosts": "-",
+    "starts": "-",
+    "changeovers": "-",
 }
+#: Columns of :func:`monthly` that add up over months (the rest are recomputed or means).
+ADDITIVE = ("days", "energy_elec", "energy_cool", "discomfort", "discomfort_hot",
+            "discomfort_cold", "energy_heat", "energy_elec_heat", "energy_elec_cool",
+            "energy_defrost", "defrosts", "starts", "changeovers")  # fmt: skip
+#: The meteorological seasons of the northern hemisphere by month (south: swapped).
+SEASONS = {
+    12: "winter", 1: "winter", 2: "winter", 3: "spring", 4: "spring", 5: "spring",
+    6: "summer", 7: "summer", 8: "summer", 9: "autumn", 10: "autumn", 11: "autumn",
+}  # fmt: skip
+_SOUTH = {"winter": "summer", "summer": "winter", "spring": "autumn", "autumn": "spring"}
 
 
 def resample_result(result, step: float):
@@ -135,9 +160,10 @@ def monthly(
     -------
     DataFrame
         Index ``YYYY-MM``; columns :data:`MONTHLY_UNITS`. ``energy_elec`` of the months adds
-        up to the run's (the same step sums, partitioned); ``cop_seasonal`` is the month's
-        cooling over its electricity; discomfort is integrated within each month (the
-        trapezoid stops at the month's last sample).
+        up to the run's (the same step sums, partitioned), and so do the energies of each
+        mode; ``cop_seasonal`` is the month's cooling and heat over its electricity,
+        ``cop_heat`` and ``cop_cool`` each mode's (NaN without it); discomfort is integrated
+        within each month (the trapezoid stops at the month's last sample).
     """
     when = _local_times(timeseries.index, start)
     month = when.year.to_numpy() * 100 + when.month.to_numpy()  # integers: a season is 1e6 rows
@@ -151,15 +177,119 @@ def monthly(
             "days": days,
             "energy_elec": k.energy_elec,
             "energy_cool": k.energy_cool,
-            "cop_seasonal": k.energy_cool / k.energy_elec if k.energy_elec > 0 else math.nan,
+            "cop_seasonal": (
+                (k.energy_cool + k.energy_heat) / k.energy_elec if k.energy_elec > 0 else math.nan
+            ),
             "discomfort": k.discomfort,
             "discomfort_hot": k.discomfort_hot,
             "discomfort_cold": k.discomfort_cold,
             "starts_per_day": k.compressor_starts / days if days > 0 else math.nan,
             "power_elec_peak_15min": k.power_elec_peak_15min,
             "temp_in_mean": k.temp_in_mean,
+            "energy_heat": k.energy_heat,
+            "energy_elec_heat": k.energy_elec_heat,
+            "energy_elec_cool": k.energy_elec_cool,
+            "cop_heat": k.cop_heat,
+            "cop_cool": k.cop_cool,
+            "energy_defrost": k.energy_defrost,
+            "defrosts": k.defrosts,
+            "starts": k.compressor_starts,
+            "changeovers": k.changeovers,
         }
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("month")
+
+
+def season_of(month: str, latitude: float = 45.0) -> str:
+    """The meteorological season of a month ``YYYY-MM`` (the southern hemisphere's swapped)."""
+    name = SEASONS[int(month[5:7])]
+    return _SOUTH[name] if latitude < 0 else name
+
+
+def season_table(table: pd.DataFrame, latitude: float = 45.0) -> pd.DataFrame:
+    """
+    A :func:`monthly` table summed into the seasons its months fall in, in order.
+
+    Parameters
+    ----------
+    table : DataFrame
+        One controller's :func:`monthly` table.
+    latitude : float
+        The site's latitude (the southern hemisphere's seasons are swapped). [deg]
+
+    Returns
+    -------
+    DataFrame
+        Index: ``winter``, ``spring``, ... (those the months reach, in order; a season met
+        twice, the January and the December of one year, is ``winter`` and ``winter (2)``).
+        The additive columns (:data:`ADDITIVE`) are sums; the COPs recomputed from them;
+        starts per day from the starts; the peak the months' highest; the mean temperature
+        weighted by days.
+    """
+    labels, last, count = [], None, {}
+    for month in table.index:
+        name = season_of(str(month), latitude)
+        if name != last:
+            count[name] = count.get(name, 0) + 1
+            last = name
+        labels.append(name if count[name] == 1 else f"{name} ({count[name]})")
+    index = pd.Index(labels, name="season")
+    grouped = table.set_axis(index).groupby(level=0, sort=False)
+    out = grouped[list(ADDITIVE)].sum()
+    out["power_elec_peak_15min"] = grouped["power_elec_peak_15min"].max()
+    weighted = (table["temp_in_mean"] * table["days"]).set_axis(index)
+    out["temp_in_mean"] = weighted.groupby(level=0, sort=False).sum() / out["days"]
+    elec_heat = out["energy_elec_heat"].where(out["energy_heat"] > 0)  # as kpis.mode_split
+    elec_cool = out["energy_elec_cool"].where(out["energy_cool"] > 0)
+    out["cop_seasonal"] = (out["energy_cool"] + out["energy_heat"]) / out["energy_elec"]
+    out["cop_heat"] = out["energy_heat"] / elec_heat
+    out["cop_cool"] = out["energy_cool"] / elec_cool
+    out["starts_per_day"] = out["starts"] / out["days"]
+    return out[[c for c in MONTHLY_UNITS if c in out]]
+
+
+def season_verdicts(
+    monthly_tables: dict[str, pd.DataFrame], max_discomfort: float, latitude: float = 45.0
+) -> dict[str, dict]:
+    """
+    The verdict of each season: the least energy within the comfort limit over the season.
+
+    Parameters
+    ----------
+    monthly_tables : dict
+        :func:`monthly` tables by controller id.
+    max_discomfort : float
+        The limit per 48 h of period, in proportion for each season's length
+        (:func:`~hvaclab.bench.ranking.comfort_limit`). [K h]
+    latitude : float
+        The site's latitude. [deg]
+
+    Returns
+    -------
+    dict
+        By season (:func:`season_table`'s index): ``recommended`` (an id, or None),
+        ``limit`` [K h], ``days`` [d], and ``energy_elec`` [kWh] and ``discomfort`` [K h] by
+        controller. The energies are not end-state corrected (the correction is the whole
+        run's).
+    """
+    tables = {cid: season_table(t, latitude) for cid, t in monthly_tables.items()}
+    if not tables:
+        return {}
+    first = next(iter(tables.values()))
+    out: dict[str, dict] = {}
+    for name in first.index:
+        rows = {cid: {"energy_elec": float(t.loc[name, "energy_elec"]),
+                      "discomfort": float(t.loc[name, "discomfort"])}
+                for cid, t in tables.items() if name in t.index}  # fmt: skip
+        days = float(first.loc[name, "days"])
+        limit = comfort_limit(max_discomfort, days * SECONDS_PER_DAY / SECONDS_PER_HOUR)
+        out[str(name)] = {
+            "recommended": recommend(rows, limit),
+            "limit": limit,
+            "days": days,
+            "energy_elec": {cid: row["energy_elec"] for cid, row in rows.items()},
+            "discomfort": {cid: row["discomfort"] for cid, row in rows.items()},
+        }
+    return out
 
 
 def weekly_energy(timeseries: pd.DataFrame, dt: float, start: pd.Timestamp) -> pd.Series:

@@ -100,6 +100,14 @@ def benchmark(
             "longer than 7 days, csv otherwise)."
         ),
     ] = None,
+    modes: Annotated[
+        str | None,
+        typer.Option(
+            help="The unit's modes: cool, heat or heat,cool (default: [changeover] modes of "
+            "--config, else what the period calls for: heating where a day's mean is below "
+            "12 °C, cooling where one is above 18 °C)."
+        ),
+    ] = None,
 ):
     """The study's comparison in one command: identify, run every controller, report.
 
@@ -112,8 +120,9 @@ def benchmark(
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.bench.config import BenchmarkConfig, load_config
     from hvaclab.bench.sensitivity import ranking_sensitivity
-    from hvaclab.comfort import comfort_definition
+    from hvaclab.comfort import comfort_definition, heating_definition
     from hvaclab.control import spec
+    from hvaclab.control.changeover import check_modes
     from hvaclab.control.registry import check_settings
     from hvaclab.parallel import Background
     from hvaclab.plant.house import HouseParams, house_preset
@@ -129,7 +138,10 @@ def benchmark(
     for cid in ids:  # names and values of every controller's settings, before any work
         check_settings(cid, settings.controllers.get(cid, {}))
     if comfort is not None:
-        settings = dataclasses.replace(settings, band=comfort_definition(comfort))
+        settings = dataclasses.replace(settings, band=comfort_definition(comfort),
+                                       heating_band=heating_definition(comfort))  # fmt: skip
+    if modes is not None:
+        settings = dataclasses.replace(settings, modes=check_modes(modes, "--modes"))
     if house is not None:
         settings = dataclasses.replace(settings, house=house_preset(house))
     from hvaclab.bench import season
@@ -151,6 +163,9 @@ def benchmark(
     scenario = settings.scenario(wx, dt=dt, warmup_hours=warmup, warmup_source=source,
                                  forecast=ForecastSpec.parse(forecast), seed=seed)  # fmt: skip
     _ = scenario.warmup_weather  # the warm-up's weather, checked before any work
+    from hvaclab.design.seasons import check_season
+
+    check_season(scenario.plant_weather, scenario.modes, "the benchmark's period")
     if not (math.isfinite(max_discomfort) and max_discomfort >= 0.0):
         raise ConfigError(f"--max-discomfort {max_discomfort} K h must be a finite number >= 0")
     given = {}

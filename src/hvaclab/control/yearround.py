@@ -12,12 +12,12 @@ waits, and the other mode's heat is, to it, a disturbance.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 
 from hvaclab.control.base import Controller, command_min_of
 from hvaclab.control.changeover import UNIT_MODES, Changeover, ScheduleChangeover
 from hvaclab.errors import ConfigError
+from hvaclab.observation import Observation
 
 __all__ = ["YearRound"]
 
@@ -109,7 +109,8 @@ class YearRound(Controller):
 
 def _stopped(observation):
     """The observation as a controller whose actuator did not run sees it."""
-    fields = {"command": 0.0, "running": False, "speed": 0.0}
-    if dataclasses.is_dataclass(observation) and not isinstance(observation, type):
-        return dataclasses.replace(observation, **fields)
-    return {**dict(observation), **fields}
+    if isinstance(observation, Observation):  # built directly: dataclasses.replace is slow
+        o = observation
+        return Observation(o.time, o.temp_in, o.hum_ratio_in, o.temp_out, o.power_elec, 0.0,
+                           False, 0.0, o.mode, o.defrost)  # fmt: skip
+    return {**dict(observation), "command": 0.0, "running": False, "speed": 0.0}

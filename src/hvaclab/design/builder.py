@@ -25,7 +25,7 @@ from hvaclab.control.changeover import (
 )
 from hvaclab.control.registry import check_settings, make, spec
 from hvaclab.control.yearround import YearRound
-from hvaclab.design.records import JOINT_DESIGNS, Design, design
+from hvaclab.design.records import JOINT_DESIGNS, Design, design, design_key
 from hvaclab.errors import ConfigError
 from hvaclab.plant.fingerprint import plant_fingerprint
 from hvaclab.plant.heat_pump import HeatPumpParams
@@ -72,8 +72,7 @@ def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = No
     -------
     Design
     """
-    label = name if modes is None else f"{name}[{','.join(modes)}]"  # as Design.key
-    key = (label, plant_fingerprint(plant)["hash"])
+    key = (design_key(name, modes), plant_fingerprint(plant)["hash"])
     with _LOCK:
         found = _CACHE.get(key)
         if found is not None:

@@ -34,6 +34,11 @@ DESIGNS: dict[str, Callable[..., Any]] = {
 JOINT_DESIGNS: dict[str, Callable[..., Any]] = {}
 
 
+def design_key(name: str, modes: tuple[str, ...] | None) -> str:
+    """A design's name with its modes (``"mpc_model[heat]"``; the name alone without)."""
+    return name if modes is None else f"{name}[{','.join(modes)}]"
+
+
 def register_design(name: str, function: Callable[..., Any]) -> None:
     """
     Make a design available to controller specs by name (``ControllerSpec(design=name)``).
@@ -74,7 +79,7 @@ class Design:
     @property
     def key(self) -> str:
         """The name, with the modes where there are some (``"mpc_model[heat]"``)."""
-        return self.name if self.modes is None else f"{self.name}[{','.join(self.modes)}]"
+        return design_key(self.name, self.modes)
 
     def provenance(self, simulated: Plant | None = None) -> dict[str, Any]:
         """What ``summary.json`` and ``kpis.json`` record of it.

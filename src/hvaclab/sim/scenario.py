@@ -102,7 +102,7 @@ class Scenario:
         object.__setattr__(self, "modes", modes)
         if "heat" in modes and not self.heat_pump.reversible:
             raise ConfigError("Scenario.modes heat: this unit only cools (reversible = false)")
-        if len(modes) == 2:
+        if "heat" in modes:
             SeasonalComfort(self.heating_band, self.band)  # the two must go together
 
     @property
