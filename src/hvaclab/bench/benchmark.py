@@ -227,6 +227,13 @@ class BenchmarkResult:
             return False
         return (free.discomfort_cold if self.modes == ("cool",) else free.discomfort_hot) > 0.0
 
+    def season_verdicts(self, max_discomfort: float = ACCEPTABLE_DISCOMFORT) -> dict:
+        """The verdict of each season of a long run (:func:`.season.season_verdicts`).
+
+        Empty for a run of :data:`~hvaclab.bench.season.LONG_RUN_HOURS` or less.
+        """
+        return season.season_verdicts(self.monthly, max_discomfort, self.weather.latitude)
+
     def comfort_limit(self, max_discomfort: float) -> float:
         """The recommendation's limit over this period [K h].
 

@@ -225,7 +225,9 @@ def season_table(table: pd.DataFrame, latitude: float = 45.0) -> pd.DataFrame:
         starts per day from the starts; the peak the months' highest; the mean temperature
         weighted by days.
     """
-    labels, last, count = [], None, {}
+    labels: list[str] = []
+    last: str | None = None
+    count: dict[str, int] = {}
     for month in table.index:
         name = season_of(str(month), latitude)
         if name != last:

@@ -255,9 +255,12 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     )
     table = Table(title=Text(title))
     free = result.free_floating
-    cold_alone = result.cold_without_cooling  # then a controller's "own" discomfort differs
+    cold_alone = result.discounted  # then a controller's "own" discomfort differs
+    heats = result.scenario.heats
     columns = (
         ("controller", None), ("energy [kWh]", "energy_elec"),
+        *((("heating [kWh]", "energy_elec_heat"), ("COP heat", "cop_heat"),
+           ("COP cool", "cop_cool")) if heats else ()),
         ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
         ("discomfort [K h]", "discomfort"),
         *((("own [K h]", "discomfort_attributable"),) if cold_alone else ()),
@@ -277,12 +280,15 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         table.add_row(Text(cid + mark), *(Text(c) for c in cells))
     console = make_console()
     console.print(table)
-    counted = (
-        f" of its own (below the band: beyond the {free.discomfort_cold:.1f} K h of the house "
-        "without cooling)"
-        if free is not None and cold_alone
-        else ""
-    )
+    counted = ""
+    if free is not None and cold_alone:
+        side, own, unit = (
+            ("above", free.discomfort_hot, "heating") if result.modes == ("heat",)
+            else ("below", free.discomfort_cold, "cooling")
+        )  # fmt: skip
+        counted = (
+            f" of its own ({side} the band: beyond the {own:.1f} K h of the house without {unit})"
+        )
     per = (
         ""
         if abs(wx.duration / 3600 - LIMIT_HOURS) < 1e-9
@@ -301,6 +307,11 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         console.print(
             Text(f"no recommendation: no controller kept discomfort <= {limit:.3g} K h{per}"
                  f"{counted}")
+        )  # fmt: skip
+    for name, verdict in result.season_verdicts(max_discomfort).items():
+        console.print(
+            Text(f"{name}: {verdict['recommended'] or 'none'} recommended (least energy with "
+                 f"discomfort <= {verdict['limit']:.3g} K h over {verdict['days']:g} days)")
         )  # fmt: skip
     designed = ", ".join(
         f"{name} ({'on this plant' if rec['designed_on_simulated_plant'] else rec['source']})"

@@ -170,10 +170,12 @@ class ScheduleChangeover:
     """
 
     def __init__(self, schedule: Sequence[tuple[float, str]]):
-        entries = [tuple(e) for e in schedule] if isinstance(schedule, Sequence) else []
+        entries: list[tuple] = (
+            [tuple(e) for e in schedule] if isinstance(schedule, Sequence) else []
+        )
         if not entries or any(len(e) != 2 for e in entries):
             raise ConfigError("a changeover schedule is a non-empty list of (time, mode)")
-        times = [e[0] for e in entries]
+        times: list = [e[0] for e in entries]
         if (
             not all(is_number(t) for t in times)
             or times[0] != 0

@@ -250,10 +250,10 @@ def _build_year_round(
     command_min = plant.heat_pump.command_min
     jobs = design_jobs(controller_id, modes)
     if seasons is not None and jobs and jobs[0][1] == modes:  # one design; it picks the mode
-        used = _designed(jobs[0][0], plant, modes, controller_id)
-        built = make(controller_id, design=used.result, band=seasons.year,
+        joint = _designed(jobs[0][0], plant, modes, controller_id)
+        built = make(controller_id, design=joint.result, band=seasons.year,
                      command_min=command_min, **own)  # fmt: skip
-        return built, used
+        return built, joint
     if "mode" not in s.uses and s.design is None:
         raise ConfigError(
             f"controller {controller_id!r} cannot heat: its build function takes no mode "

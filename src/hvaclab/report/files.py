@@ -31,6 +31,7 @@ from hvaclab.control import reference_id
 from hvaclab.errors import ConfigError
 from hvaclab.parallel import Background, fork_map
 from hvaclab.report import figures as fig
+from hvaclab.report import year_figures
 from hvaclab.report.html import render_report
 from hvaclab.units import SECONDS_PER_HOUR
 
@@ -60,10 +61,13 @@ def benchmark_provenance(
     )  # fmt: skip
 
 
-def season_payload(result: BenchmarkResult) -> dict[str, Any] | None:
-    """A long run's month-by-month KPIs and weekly savings for ``kpis.json``.
+def season_payload(
+    result: BenchmarkResult, max_discomfort: float = ACCEPTABLE_DISCOMFORT
+) -> dict[str, Any] | None:
+    """A long run's month-by-month KPIs, weekly savings and seasons for ``kpis.json``.
 
-    None for a short run.
+    None for a short run. ``seasons`` holds the verdict of each season
+    (:meth:`BenchmarkResult.season_verdicts`).
     """
     if not result.monthly:
         return None
@@ -75,6 +79,8 @@ def season_payload(result: BenchmarkResult) -> dict[str, Any] | None:
             for cid, table in result.monthly.items()
         },
         "weekly_energy": {cid: series.to_dict() for cid, series in result.weekly.items()},
+        "seasons": result.season_verdicts(max_discomfort),
+        "modes": list(result.modes),
     }
     if reference in result.weekly and len(result.weekly[reference]):
         savings = season.weekly_savings(result.weekly, reference)
@@ -84,6 +90,19 @@ def season_payload(result: BenchmarkResult) -> dict[str, Any] | None:
             "spread": season.savings_spread(savings).to_dict(orient="index"),
         }
     return out
+
+
+def modes_payload(result: BenchmarkResult) -> dict[str, Any]:
+    """The modes the unit ran in and, where it heats, both seasons' bands and the changeover."""
+    scenario = result.scenario
+    if not scenario.heats:
+        return {"modes": ["cool"]}
+    return {
+        "modes": list(scenario.modes),
+        "heating_band": scenario.heating_band.to_dict(),
+        "cooling_band": scenario.band.to_dict(),
+        "changeover": scenario.changeover.to_dict(),
+    }
 
 
 def benchmark_payload(
@@ -132,6 +151,7 @@ def benchmark_payload(
             "hours": weather.duration / SECONDS_PER_HOUR,
         },
         "comfort": result.band.to_dict(),
+        "modes": modes_payload(result),
         "warmup": {
             "hours": result.warmup_hours,
             "weather": result.warmup_weather,
@@ -154,7 +174,7 @@ def benchmark_payload(
             "runout_weather": result.runout_weather,
             "runouts_met": {cid: end.met for cid, end in result.end_states.items()},
         },
-        "season": season_payload(result),
+        "season": season_payload(result, max_discomfort),
         "timeseries": {
             "step_s": result.resample_step,
             "note": "written at the plant step"
@@ -412,13 +432,17 @@ class EarlyFiles:
 
 def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Path, Callable]:
     """A long run's extra files: ``monthly.csv``, ``weekly.csv`` and three figures."""
+    monthly_figure = (
+        year_figures.plot_monthly_energy_by_mode if result.scenario.heats
+        else fig.plot_monthly_energy
+    )  # fmt: skip
     monthly = pd.concat(result.monthly, names=["controller"])
     weekly = pd.DataFrame(result.weekly).rename_axis("week")
     jobs: dict[Path, Callable[[Path], Any]] = {
         staging / "monthly.csv": functools.partial(io.write_frame_csv, frame=monthly),
         staging / "weekly.csv": functools.partial(io.write_frame_csv, frame=weekly),
         staging / "monthly.png": functools.partial(
-            _save_plot, functools.partial(fig.plot_monthly_energy, result.monthly)
+            _save_plot, functools.partial(monthly_figure, result.monthly)
         ),
         staging / "carpet.png": functools.partial(
             _save_plot,

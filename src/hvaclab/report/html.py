@@ -22,6 +22,7 @@ from hvaclab.bench.ranking import (
 )
 from hvaclab.bench.savings import saving_split
 from hvaclab.control import reference_id, role_id
+from hvaclab.report.year import year_section
 
 #: KPIs shown in the report's table, in order, with their column headings.
 TABLE_KPIS = (
@@ -203,7 +204,7 @@ def render_report(
         )
     # KPI table (with each controller's own discomfort where the house is cold on its own).
     columns = list(TABLE_KPIS)
-    if result.cold_without_cooling:
+    if result.discounted:
         at = [key for key, _ in columns].index("discomfort") + 1
         columns.insert(at, ("discomfort_attributable", "own discomfort"))
     head = "".join(
@@ -244,6 +245,8 @@ def render_report(
         parts += sensitivity_section(sensitivity)
     if result.monthly:
         parts += season_section(result, figures)
+        if result.scenario.heats:
+            parts += year_section(result, max_discomfort)
     # The study beside hvaclab.
     rows = []
     ref_study = study_table.get(reference)
@@ -305,9 +308,15 @@ def _own_discomfort(result, row: dict) -> str:
 
     Nothing when it is not.
     """
-    if not result.cold_without_cooling:
+    if not result.discounted:
         return ""
     own = ranking_discomfort(row)
+    if result.modes == ("heat",):
+        return (
+            f", {own:.1f} K h of it the heating's own (the other {row['discomfort'] - own:.1f} "
+            "K h are above the band, where the house is without heating too: a heating-only "
+            "unit cannot cool it)"
+        )
     return (
         f", {own:.1f} K h of it the cooling's own (the other {row['discomfort'] - own:.1f} K h "
         "are below the band, where the house is without cooling too: a cooling-only unit "
