@@ -136,16 +136,22 @@ class Changeover:
         """No mode chosen yet; no change counted."""
         self.mode: str | None = None
         self.changes = 0
-        self._since = -math.inf
+        self._held = 0.0  # time in the present mode [s]
+        self._last = math.nan
 
     def update(self, observation: Observation) -> str:
         """The mode for the next period (``"heat"`` or ``"cool"``)."""
         t, temp = float(observation["time"]), float(observation["temp_in"])
+        # Time in the mode accumulates over the calls; a clock that restarts (a run chained
+        # from windows, each from 0) adds nothing for that call.
+        if t > self._last:
+            self._held += t - self._last
+        self._last = t
         if self.mode is None:
             self.mode = "heat" if temp < self.middle else "cool"
-            self._since = t
+            self._held = 0.0
             return self.mode
-        if t - self._since < self.min_time - 1e-9:
+        if self._held < self.min_time - 1e-9:
             return self.mode
         wanted = self.mode
         if temp < self.heat_below:
@@ -153,7 +159,7 @@ class Changeover:
         elif temp > self.cool_above:
             wanted = "cool"
         if wanted != self.mode:
-            self.mode, self._since = wanted, t
+            self.mode, self._held = wanted, 0.0
             self.changes += 1
         return self.mode
 

@@ -31,6 +31,15 @@ in euros.
 Episode: the weather period (48 h for the bundled ``tirana-2023-07``). It ends with
 ``truncated=True`` (a time limit, not a terminal state of the house); ``terminated`` is
 always False.
+
+Heating: a scenario whose unit heats (``Scenario(modes=...)``) heats with the same action
+(``("heat",)``: ``Box(0, 1)``, the command in heating), or, heating and cooling
+(``("heat", "cool")``), takes ``Box(-1, 1)``: a negative action heats at its magnitude, a
+positive one cools, 0 stops the unit in its mode (a change of mode stops a running
+compressor, as the plant's valve does). The observation then ends with the unit's mode (1
+heating, 0 cooling), and the reward scores the scenario's band
+(:attr:`~hvaclab.sim.scenario.Scenario.score_band`: the year's, from the heating band's lower
+limit to the cooling band's upper).
 """
 
 from __future__ import annotations
@@ -137,7 +146,8 @@ class ResidentialCoolingEnv(gymnasium.Env):
         elif any(v is not None for v in (weather, house, heat_pump)):
             raise ConfigError("give either a scenario or weather/house/heat_pump, not both")
         self.scenario = scenario
-        self.band = band or scenario.band
+        self.modes = scenario.modes
+        self.band = band or scenario.score_band
         if self.band.basis != "air":
             raise ConfigError(
                 f"the Gym env scores comfort on the air temperature; band {self.band.label!r} "
@@ -178,12 +188,15 @@ class ResidentialCoolingEnv(gymnasium.Env):
         self.temp_in_init = (low, high)
         start = self.plant.weather.start
         self._tod_start = start.hour * SECONDS_PER_HOUR + start.minute * 60.0 + start.second
-        size = 4 + self.n_forecast
+        both = len(self.modes) == 2
+        size = 4 + self.n_forecast + (1 if both else 0)
         low_obs = np.full(size, TEMP_LOW, dtype=np.float32)
         high_obs = np.full(size, TEMP_HIGH, dtype=np.float32)
         low_obs[2:4], high_obs[2:4] = -1.0, 1.0
+        if both:  # the unit's mode: 1 heating, 0 cooling
+            low_obs[-1], high_obs[-1] = 0.0, 1.0
         self.observation_space = spaces.Box(low_obs, high_obs, dtype=np.float32)
-        self.action_space = spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0 if both else 0.0, 1.0, shape=(1,), dtype=np.float32)
         self._low_obs, self._high_obs = low_obs, high_obs
         self._plant_obs: Observation | None = None
 
@@ -212,7 +225,8 @@ class ResidentialCoolingEnv(gymnasium.Env):
         if temp is None:
             low, high = self.temp_in_init
             temp = float(self.np_random.uniform(low, high)) if high > low else low
-        state = PlantState(temp_in=float(temp), temp_mass=float(temp))
+        mode = "heat" if self.modes == ("heat",) else "cool"
+        state = PlantState(temp_in=float(temp), temp_mass=float(temp), mode=mode)
         self._plant_obs = self.loop.reset(seed=seed, initial=state)
         return self._observation(), self._info(0.0, 0.0, self._plant_obs["power_elec"])
 
@@ -231,9 +245,15 @@ class ResidentialCoolingEnv(gymnasium.Env):
         plant = self.plant
         if plant.done:
             raise ConfigError("the episode has ended (the weather period is over); call reset()")
-        u = _command(action)
+        u = _command(action, low=-1.0 if len(self.modes) == 2 else 0.0)
+        mode = None  # the unit's mode held (a cooling-only env, or an action of 0)
+        if self.modes == ("heat",):
+            mode = "heat"
+        elif len(self.modes) == 2 and u != 0.0:
+            mode = "heat" if u < 0.0 else "cool"
         k0 = plant.k
-        self._plant_obs = self.loop.advance(self.control_step, override=u)
+        self._plant_obs = self.loop.advance(self.control_step, override=abs(u),
+                                            override_mode=mode)  # fmt: skip
         trace = plant.trace(k0)
         energy, discomfort = step_kpis(trace["temp_in"], trace["power_elec"], plant.dt, self.band)
         n = plant.k - k0
@@ -255,7 +275,7 @@ class ResidentialCoolingEnv(gymnasium.Env):
             raise CommandError("call reset() before step()")
         t = self.plant.time
         phase = 2.0 * math.pi * ((self._tod_start + t) % SECONDS_PER_DAY) / SECONDS_PER_DAY
-        values = np.empty(4 + self.n_forecast, dtype=np.float64)
+        values = np.empty(self._low_obs.size, dtype=np.float64)
         values[0] = o["temp_in"]
         values[1] = o["temp_out"]
         values[2] = math.sin(phase)
@@ -263,7 +283,10 @@ class ResidentialCoolingEnv(gymnasium.Env):
         if self.n_forecast:
             weather = self.plant.weather
             times = t + self.forecast_step * np.arange(1, self.n_forecast + 1)
-            values[4:] = weather.sample(np.clip(times, 0.0, weather.duration))["temp_out"]
+            forecast = weather.sample(np.clip(times, 0.0, weather.duration))["temp_out"]
+            values[4 : 4 + self.n_forecast] = forecast
+        if len(self.modes) == 2:
+            values[-1] = 1.0 if o["mode"] == "heat" else 0.0
         return np.clip(values, self._low_obs, self._high_obs).astype(np.float32)
 
     def _info(self, energy: float, discomfort: float, power: float) -> dict:
@@ -289,8 +312,8 @@ def _non_negative(name: str, value) -> float:
     return float(value)
 
 
-def _command(action) -> float:
-    """The command in an action: one finite number, clipped to [0, 1]."""
+def _command(action, low: float = 0.0) -> float:
+    """The command in an action: one finite number, clipped to [``low``, 1]."""
     try:
         values = np.asarray(action, dtype=float).ravel()
     except (TypeError, ValueError):
@@ -300,7 +323,7 @@ def _command(action) -> float:
     u = float(values[0])
     if not math.isfinite(u):
         raise CommandError(f"action {u} is not a finite command")
-    return min(max(u, 0.0), 1.0)
+    return min(max(u, low), 1.0)
 
 
 if ENV_ID not in gymnasium.registry:

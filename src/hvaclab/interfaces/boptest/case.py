@@ -124,7 +124,7 @@ class ResidentialCoolingCase:
                 raise ConfigError(f"the baseline {baseline!r} needs a design; pass a Controller")
             # Built as every controller is; a model-free baseline reads only the test case's
             # unit.
-            baseline, _ = build(baseline, self.data, band=self.band)
+            baseline, _ = build(baseline, self.data, **self.data.build_context())
         self.baseline = baseline
         ratio = self.baseline.sample_time / self.data.dt
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
@@ -239,7 +239,9 @@ class ResidentialCoolingCase:
             break
         self._obs = self._window.loop.observation
 
-    def initialize(self, start_time=0.0, warmup_period=0.0, final_time=None, *, end=None):
+    def initialize(
+        self, start_time=0.0, warmup_period=0.0, final_time=None, *, end=None, band=None
+    ):
         """
         Restart the test at ``start_time`` after a warm-up.
 
@@ -255,6 +257,9 @@ class ResidentialCoolingCase:
         final_time : float, optional
             End of the test (BOPTEST's service accepts it), after ``start_time``; default and
             at the latest the data's end. [s]
+        band : ComfortBand, optional
+            The band the test is scored on (default the test case's, the cooling band; a
+            scenario period's is :meth:`TestCaseData.period_band`).
 
         Returns
         -------
@@ -291,6 +296,7 @@ class ResidentialCoolingCase:
         last_stamp = float(data.stamps[max(data.stamp_after(end), round(t0 / data.spacing) + 1)])
         self._n_steps = min(round((end - t0) / dt), math.floor((last_stamp - t0) / dt + 1e-9))
         self._k_start = min(round((start - t0) / dt), self._n_steps)
+        self.band = band if band is not None else data.band
         self._results = Results(t0, dt)
         self._kpis = KpiAccumulator(data, self.band, t0, self._k_start)
         self._advance_end: float | None = None
@@ -388,7 +394,8 @@ class ResidentialCoolingCase:
         self._errors = {}
         if change.period:
             p = self.data.periods[change.period]
-            payload["time_period"] = self.initialize(p.start, p.warmup, end=p.end)[1]
+            band = self.data.period_band(change.period)
+            payload["time_period"] = self.initialize(p.start, p.warmup, end=p.end, band=band)[1]
         return "Test case scenario was set successfully.", payload
 
     def get_scenario(self) -> tuple[str, dict]:

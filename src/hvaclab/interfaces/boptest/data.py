@@ -16,12 +16,15 @@ import threading
 
 import numpy as np
 
-from hvaclab.comfort import ComfortBand, default_band
+from hvaclab.comfort import HEATING_DEFINITIONS, ComfortBand, SeasonalComfort, default_band
+from hvaclab.control.changeover import ChangeoverSettings, check_modes
+from hvaclab.design.seasons import auto_modes
 from hvaclab.errors import ConfigError
 from hvaclab.interfaces.boptest.bodies import read_number
 from hvaclab.interfaces.boptest.scenario import (
     cooling_load,
     find_periods,
+    heating_load,
     hourly_prices,
 )
 from hvaclab.plant.heat_pump import HeatPumpParams
@@ -75,9 +78,16 @@ class TestCaseData:
     house : HouseParams, optional
     heat_pump : HeatPumpParams, optional
     band : ComfortBand, optional
-        Comfort bounds (default 24-27 °C).
+        Comfort bounds (default 24-27 °C); where the unit heats, the cooling season's.
     window : float, default :data:`WINDOW`
         Length of the plant windows a test is chained from. [s]
+    modes : sequence of str, optional
+        The modes the baseline runs the unit in (default: those the year calls for,
+        :func:`~hvaclab.design.seasons.auto_modes`: heating and cooling on the Tirana year).
+    heating_band : ComfortBand, optional
+        The heating season's bounds (default 20-25 °C).
+    changeover : ChangeoverSettings, optional
+        The baseline's changeover between heating and cooling.
 
     Notes
     -----
@@ -91,7 +101,11 @@ class TestCaseData:
     14 to 358; it starts 7 days before that day, lasts 14 days and has a 7-day warm-up.
     ``study_48h`` is 15-16 July with the benchmark's 24 h warm-up; ``full_period`` the whole
     data from time 0 without a warm-up (nothing precedes time 0: BOPTEST's ``initialize``
-    warms up from ``max(start_time - warmup_period, 0)``).
+    warms up from ``max(start_time - warmup_period, 0)``). Where the unit heats,
+    ``peak_heat_day`` and ``typical_heat_day`` are chosen by the same rule on the quasi-steady
+    heating load at :data:`~.scenario.LOAD_TEMP_IN_HEAT` (BOPTEST's heat-pump case uses its
+    baseline's condenser heat, ``reaQHeaPumCon_y``), and a test is scored on its period's band
+    (:meth:`period_band`).
     """
 
     __test__ = False  # not a pytest test class
@@ -104,6 +118,9 @@ class TestCaseData:
         band: ComfortBand | None = None,
         *,
         window: float = WINDOW,
+        modes=None,
+        heating_band: ComfortBand | None = None,
+        changeover: ChangeoverSettings | None = None,
     ):
         window = read_number(window, "window")
         if window < SECONDS_PER_HOUR:
@@ -119,6 +136,13 @@ class TestCaseData:
         self.house = house if house is not None else HouseParams()
         self.heat_pump = heat_pump if heat_pump is not None else HeatPumpParams()
         self.band = band or default_band()
+        self.heating_band = heating_band or HEATING_DEFINITIONS["study"]
+        self.changeover = changeover or ChangeoverSettings()
+        self.modes = (
+            check_modes(modes) if modes is not None else auto_modes(self.weather, self.heat_pump)
+        )
+        if "heat" in self.modes:
+            SeasonalComfort(self.heating_band, self.band)  # the two must go together
         self.dt = PLANT_DT
         self.area = float(self.house.floor_area)
         index = self.weather.data.index
@@ -126,7 +150,10 @@ class TestCaseData:
         self.spacing = float(self.weather.spacing)
         self.duration = float(self.stamps[-1])
         self._prices = hourly_prices(self.weather, self.duration)
-        self.periods = find_periods(self.weather, self.stamps, self.duration, self.cooling_load)
+        heat = self.heating_load if "heat" in self.modes else None
+        self.periods = find_periods(
+            self.weather, self.stamps, self.duration, self.cooling_load, heat
+        )
         self._templates: collections.OrderedDict[tuple[int, int], Plant] = (
             collections.OrderedDict()
         )
@@ -155,6 +182,31 @@ class TestCaseData:
     def cooling_load(self) -> np.ndarray:
         """The quasi-steady sensible cooling load at each stamp (see Notes of the class) [W]."""
         return cooling_load(self.house, self.weather, self.stamps)
+
+    def heating_load(self) -> np.ndarray:
+        """The quasi-steady heating load at each stamp (see Notes of the class) [W]."""
+        return heating_load(self.house, self.weather, self.stamps)
+
+    def build_context(self) -> dict:
+        """What :func:`hvaclab.design.build` takes for the baseline besides the unit."""
+        if "heat" not in self.modes:
+            return {"band": self.band}
+        return {"band": self.band, "modes": self.modes, "heating_band": self.heating_band,
+                "changeover": self.changeover}  # fmt: skip
+
+    def period_band(self, name: str | None) -> ComfortBand:
+        """
+        The band a test of a period is scored on.
+
+        A heating period's the heating band; ``full_period``'s, where the unit heats and cools,
+        the year's (:attr:`~hvaclab.comfort.SeasonalComfort.year`); any other test's the cooling
+        band, as before.
+        """
+        if name is not None and name.endswith("_heat_day"):
+            return self.heating_band
+        if name == "full_period" and len(self.modes) == 2:
+            return SeasonalComfort(self.heating_band, self.band).year
+        return self.band
 
     @classmethod
     def from_plant(cls, plant: Plant) -> TestCaseData:

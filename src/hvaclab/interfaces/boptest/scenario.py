@@ -62,6 +62,9 @@ PERIOD_CENTRE_FIRST, PERIOD_CENTRE_LAST = 14, 358
 #: Indoor temperature at which the cooling load that chooses the periods is evaluated (the
 #: study's set-point, REFERENCE section 1). [°C]
 LOAD_TEMP_IN = 26.0
+#: Indoor temperature at which the heating load that chooses the heating periods is evaluated
+#: (BOPTEST's heat-pump case holds 21 °C when occupied; the heating PI's set-point). [°C]
+LOAD_TEMP_IN_HEAT = 21.0
 
 
 @dataclass(frozen=True)
@@ -69,7 +72,8 @@ class Period:
     """A scenario time period (``PUT /scenario {"time_period": name}``)."""
 
     name: str
-    """``study_48h``, ``peak_cool_day``, ``typical_cool_day`` or ``full_period``."""
+    """``study_48h``, ``peak_cool_day``, ``typical_cool_day``, ``peak_heat_day``,
+    ``typical_heat_day`` or ``full_period``."""
     start: float
     """Start of the test (KPIs count from here). [s]"""
     end: float
@@ -137,8 +141,60 @@ def cooling_load(house: HouseParams, weather: Weather, stamps: np.ndarray) -> np
     return np.maximum(load + gains["solar_windows"] + gains["solar_opaque"], 0.0)
 
 
+def heating_load(house: HouseParams, weather: Weather, stamps: np.ndarray) -> np.ndarray:
+    """
+    The quasi-steady heating load at :data:`LOAD_TEMP_IN_HEAT` at each stamp [W].
+
+    Envelope conductance times the indoor-outdoor difference, less solar and internal gains
+    (the mirror of :func:`cooling_load`; BOPTEST's heat-pump case uses its baseline's simulated
+    condenser heat, ``reaQHeaPumCon_y``).
+    """
+    sample = weather.sample(stamps)
+    gains = solar_gains(house, weather, stamps)
+    ua = house_network(house).ua
+    internal = house.internal_gains * house.floor_area
+    load = ua * (LOAD_TEMP_IN_HEAT - sample["temp_out"]) - internal
+    return np.maximum(load - gains["solar_windows"] - gains["solar_opaque"], 0.0)
+
+
+def peak_and_typical(loads: np.ndarray, stamps: np.ndarray) -> tuple[int, int] | None:
+    """
+    BOPTEST's peak and typical days of a load (``data/find_days.py``), or None without one.
+
+    The peak is the day of the highest load among days :data:`PERIOD_CENTRE_FIRST` to
+    :data:`PERIOD_CENTRE_LAST`; the typical day, among the same days, the one whose highest
+    load is the largest at or below the median of every day's highest load (over the days with a
+    load above 1 W).
+
+    Parameters
+    ----------
+    loads : numpy.ndarray
+        The load at the stamps. [W]
+    stamps : numpy.ndarray
+        Seconds from the first stamp. [s]
+    """
+    day = np.floor(stamps / SECONDS_PER_DAY + 1e-9).astype(int)
+    n_days = int(day.max())
+    daily = np.zeros(n_days + 1)
+    np.maximum.at(daily, day, loads)
+    daily = daily[:n_days]
+    centres = np.arange(n_days)
+    ok = (centres >= PERIOD_CENTRE_FIRST) & (centres <= PERIOD_CENTRE_LAST)
+    if not daily[ok].max() > 1.0:
+        return None
+    peak = int(np.flatnonzero(ok)[np.argmax(daily[ok])])
+    median = float(np.median(daily[daily > 1.0]))
+    below = ok & (daily <= median)
+    typical = int(np.flatnonzero(below)[np.argmax(daily[below])])
+    return peak, typical
+
+
 def find_periods(
-    weather: Weather, stamps: np.ndarray, duration: float, load: Callable[[], np.ndarray]
+    weather: Weather,
+    stamps: np.ndarray,
+    duration: float,
+    load: Callable[[], np.ndarray],
+    heat_load: Callable[[], np.ndarray] | None = None,
 ) -> dict[str, Period]:
     """
     The scenario time periods of a year of weather (see :class:`~.data.TestCaseData`).
@@ -153,6 +209,9 @@ def find_periods(
         Its length. [s]
     load : callable
         The cooling load at the stamps (:func:`cooling_load`) [W], called for a full year only.
+    heat_load : callable, optional
+        The heating load at the stamps (:func:`heating_load`) [W], for the heating periods
+        ``peak_heat_day`` and ``typical_heat_day`` (a unit that heats).
 
     Returns
     -------
@@ -171,23 +230,16 @@ def find_periods(
                 "the study's 15-16 July (48 h) after the benchmark's 24 h warm-up",
             )  # fmt: skip
     if duration >= 365 * SECONDS_PER_DAY - 1.0:
-        loads = load()
-        day = np.floor(stamps / SECONDS_PER_DAY + 1e-9).astype(int)
-        n_days = int(day.max())
-        daily = np.zeros(n_days + 1)
-        np.maximum.at(daily, day, loads)
-        daily = daily[:n_days]
-        centres = np.arange(n_days)
-        ok = (centres >= PERIOD_CENTRE_FIRST) & (centres <= PERIOD_CENTRE_LAST)
-        if daily[ok].max() > 1.0:
-            peak = int(np.flatnonzero(ok)[np.argmax(daily[ok])])
-            median = float(np.median(daily[daily > 1.0]))
-            below = ok & (daily <= median)
-            typical = int(np.flatnonzero(below)[np.argmax(daily[below])])
+        kinds = [("cool", load)] + ([("heat", heat_load)] if heat_load is not None else [])
+        for kind, of in kinds:
+            found = peak_and_typical(of(), stamps)
+            if found is None:
+                continue
+            what = "cooling" if kind == "cool" else "heating"
             for name, centre, how in (
-                ("peak_cool_day", peak, "the year's highest 15-minute cooling load"),
-                ("typical_cool_day", typical,
-                 "the daily highest 15-minute cooling load closest below the median"),
+                (f"peak_{kind}_day", found[0], f"the year's highest 15-minute {what} load"),
+                (f"typical_{kind}_day", found[1],
+                 f"the daily highest 15-minute {what} load closest below the median"),
             ):  # fmt: skip
                 t0 = centre * SECONDS_PER_DAY - 7 * SECONDS_PER_DAY
                 periods[name] = Period(
