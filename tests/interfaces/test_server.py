@@ -281,7 +281,7 @@ def test_unknown_test_case_is_404_and_unknown_testid_400(client):
         ("PUT", "/results/{testid}", '{"point_names": ["reaTZon_y"], "start_time": "x"}', "'x'"),
         ("PUT", "/results/{testid}", '{"point_names": ["TDryBul"]}', "Invalid point name"),
         ("PUT", "/scenario/{testid}", '{"electricity_price": "cheap"}', "cheap"),
-        ("PUT", "/scenario/{testid}", '{"time_period": "peak_heat_day"}', "peak_heat_day"),
+        ("PUT", "/scenario/{testid}", '{"time_period": "mix_day"}', "mix_day"),
         ("PUT", "/scenario/{testid}", '{"temperature_uncertainty": "huge"}', "huge"),
         ("PUT", "/scenario/{testid}", '{"solar_uncertainty": 3}', "solar_uncertainty"),
         ("PUT", "/scenario/{testid}", '{"seed": -4}', "non-negative integer"),
