@@ -16,7 +16,7 @@ from hvaclab.control.changeover import (
     check_modes,
 )
 from hvaclab.control.checks import check_controller
-from hvaclab.control.classical import GradientShutdown
+from hvaclab.control.classical import GradientShutdown, OnOff
 from hvaclab.control.yearround import YearRound
 from hvaclab.errors import ConfigError
 from hvaclab.observation import Observation
@@ -163,3 +163,31 @@ def test_a_year_round_controller_runs_the_mode_the_changeover_picks():
     with pytest.raises(ConfigError, match="asks for"):
         lone = YearRound({"cool": cooling}, ScheduleChangeover([(0.0, "heat")]))
         lone.step(_obs(0.0, 22.0), fc)
+
+
+class _Counting(OnOff):
+    """On-Off that counts its steps and resets."""
+
+    def reset(self, *, seed=None):
+        super().reset(seed=seed)
+        self.resets = getattr(self, "resets", 0) + 1
+        self.steps = 0
+
+    def step(self, observation, forecast):
+        self.steps += 1
+        return super().step(observation, forecast)
+
+
+@pytest.mark.parametrize("track", [True, False])
+def test_a_waiting_controller_is_stepped_or_started_afresh(track):
+    heat, cool = _Counting(band=HEATING, mode="heat"), _Counting(band=COOLING)
+    rule = Changeover(HEATING, COOLING, ChangeoverSettings(min_hours=0.0))
+    both = YearRound({"heat": heat, "cool": cool}, rule, track_inactive=track)
+    fc = _forecast(10.0)
+    for k, temp in enumerate([28.0, 26.0, 25.0]):  # cooling
+        both.step(_obs(60.0 * k, temp), fc)
+    assert cool.steps == 3 and heat.steps == (3 if track else 0)
+    resets = heat.resets
+    both.step(_obs(240.0, 19.0), fc)  # heating now
+    assert both.mode() == "heat" and heat.steps == (4 if track else 1)
+    assert heat.resets == resets + (0 if track else 1)

@@ -35,6 +35,12 @@ from hvaclab.units import SECONDS_PER_DAY, SECONDS_PER_HOUR
 LONG_RUN_HOURS = 7 * 24.0
 #: Default resampling step of a long run's written time series. [s]
 RESAMPLE_DEFAULT = 60.0
+#: Runs longer than this are written at :data:`RESAMPLE_LONGEST` by default: a year's seven
+#: series at 60 s would be 525,600 rows of 45 columns each, 1.3 GB held until they are
+#: written. [h]
+RESAMPLE_LONGER_HOURS = 150 * 24.0
+#: The default resampling step beyond :data:`RESAMPLE_LONGER_HOURS`. [s]
+RESAMPLE_LONGEST = 300.0
 #: A week of the weekly savings must hold this share of a week's plant steps to count. [-]
 WEEK_MIN_SHARE = 0.999
 
@@ -340,6 +346,17 @@ def savings_spread(savings: pd.DataFrame) -> pd.DataFrame:
             "max": savings.max(),
         }
     ).rename_axis("controller")
+
+
+def default_resample(hours: float) -> float | None:
+    """The default resampling step of a run of ``hours`` [s] (None: written at the plant step).
+
+    None up to :data:`LONG_RUN_HOURS`, :data:`RESAMPLE_DEFAULT` up to
+    :data:`RESAMPLE_LONGER_HOURS`, :data:`RESAMPLE_LONGEST` beyond.
+    """
+    if not is_long(hours):
+        return None
+    return RESAMPLE_DEFAULT if hours <= RESAMPLE_LONGER_HOURS + 1e-9 else RESAMPLE_LONGEST
 
 
 def is_long(hours: float) -> bool:

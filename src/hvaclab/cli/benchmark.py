@@ -90,7 +90,8 @@ def benchmark(
         str | None,
         typer.Option(
             help="Interval of the written time series, e.g. 60s (a multiple of --dt; default "
-            "60s for periods longer than 7 days, the plant step otherwise)."
+            "60s for periods longer than 7 days, 300s beyond 150 days, the plant step "
+            "otherwise)."
         ),
     ] = None,
     timeseries: Annotated[
@@ -151,8 +152,8 @@ def benchmark(
     wx = source.select(start, 48.0 if hours is None else hours)
     long_run = season.is_long(wx.duration / 3600.0)
     step = _seconds(resample, "--resample") if resample is not None else None
-    if step is None and long_run:
-        step = season.RESAMPLE_DEFAULT
+    if step is None:
+        step = season.default_resample(wx.duration / 3600.0)
     if timeseries is not None and timeseries not in ("csv", "parquet"):
         raise ConfigError(f"--timeseries {timeseries!r}: expected csv or parquet")
     ts_format = timeseries or ("parquet" if long_run else "csv")

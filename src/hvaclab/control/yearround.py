@@ -4,10 +4,13 @@ A controller of each mode and a changeover: one controller that heats and cools.
 :class:`YearRound` holds one controller per mode (each built for its season's band and, for a
 model-based one, on its mode's model) and a changeover (:mod:`hvaclab.control.changeover`).
 Each period the changeover picks the mode, the mode's controller gives the command, and
-:meth:`YearRound.mode` tells the closed loop the mode to run the unit in. The other mode's
-controller is stepped too, with an observation of its own actuator stopped (``command`` 0,
-``running`` False): its state (an integrator, a Kalman filter) follows the house while it
-waits, and the other mode's heat is, to it, a disturbance.
+:meth:`YearRound.mode` tells the closed loop the mode to run the unit in. A model-based
+controller of the other mode is stepped too (``track_inactive``), with an observation of its own
+actuator stopped (``command`` 0, ``running`` False): its Kalman filter follows the house while it
+waits, and the other mode's heat is, to it, a disturbance. A model-free one (On-Off, a PI) is
+left alone while it waits and starts afresh (reset) when its mode comes: its state is a switch
+and an integrator, both off by then, and stepping it would cost the year's run a quarter of its
+controller time for nothing.
 """
 
 from __future__ import annotations
@@ -33,12 +36,17 @@ class YearRound(Controller):
         sampling period.
     changeover : Changeover or ScheduleChangeover
         Chooses the mode each period (with one controller, usually a schedule of its mode).
+    track_inactive : bool, default True
+        Step the waiting mode's controller too (an estimator to keep up); False: reset it when
+        its mode comes instead.
     """
 
     def __init__(
         self,
         controllers: Mapping[str, Controller],
         changeover: Changeover | ScheduleChangeover,
+        *,
+        track_inactive: bool = True,
     ):
         if not controllers or not set(controllers) <= set(UNIT_MODES):
             raise ConfigError(f"YearRound needs controllers for some of {UNIT_MODES}")
@@ -53,6 +61,7 @@ class YearRound(Controller):
             raise ConfigError("YearRound needs a Changeover or a ScheduleChangeover")
         self.controllers = dict(controllers)
         self.changeover = changeover
+        self.track_inactive = bool(track_inactive)
         self.id = ids.pop() if len(ids) == 1 else "+".join(sorted(ids))
         self.sample_time = periods.pop()
         self.horizon = max(c.horizon for c in controllers.values())
@@ -73,7 +82,8 @@ class YearRound(Controller):
         for inner in self.controllers.values():
             inner.reset(seed=seed)
         self.changeover.reset()
-        self._mode = next(iter(self.controllers))
+        self._seed = seed
+        self._mode: str | None = None
         self._info: dict[str, float] = {}
 
     def step(self, observation, forecast):
@@ -82,9 +92,13 @@ class YearRound(Controller):
         if mode not in self.controllers:  # a schedule of a mode this unit has no controller for
             raise ConfigError(f"the changeover asks for {mode!r}; the controllers are "
                               f"{sorted(self.controllers)}")  # fmt: skip
+        if not self.track_inactive and mode != self._mode and self._mode is not None:
+            self.controllers[mode].reset(seed=self._seed)  # its mode comes: a fresh start
         stopped = None
         command = 0.0
         for name, inner in self.controllers.items():
+            if name != mode and not self.track_inactive:
+                continue
             seen = observation
             if name != observation.get("mode", "cool") or name != mode:
                 if stopped is None:
@@ -100,7 +114,7 @@ class YearRound(Controller):
 
     def mode(self) -> str:
         """The mode of the last command: ``"heat"`` or ``"cool"``."""
-        return self._mode
+        return self._mode if self._mode is not None else next(iter(self.controllers))
 
     def info(self):
         """The active controller's signals, ``heating`` (1 heating, 0 cooling) and the changes."""

@@ -280,4 +280,5 @@ def _build_year_round(
     if parts:
         used = Design(parts[0].name, results, parts[0].plant,
                       sum(p.wall_time_s for p in parts), modes=modes)  # fmt: skip
-    return YearRound(controllers, rule), used
+    # A model-based controller's estimator follows the house while its mode waits.
+    return YearRound(controllers, rule, track_inactive=s.design is not None), used

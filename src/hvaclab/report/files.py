@@ -92,6 +92,17 @@ def season_payload(
     return out
 
 
+#: ``kpis.json``'s note on the free-floating house: heating only, cooling only, both.
+FREE_FLOATING_NOTES = (
+    "the house with the unit off over the period (after the same warm-up): its warm "
+    "discomfort no heating-only controller can prevent",
+    "the house without cooling over the period (after the same warm-up without cooling): its "
+    "cold discomfort no cooling-only controller can prevent",
+    "the house with the unit off over the period (after the same warm-up): the unit heats and "
+    "cools, so nothing of a controller's discomfort is discounted",
+)
+
+
 def modes_payload(result: BenchmarkResult) -> dict[str, Any]:
     """The modes the unit ran in and, where it heats, both seasons' bands and the changeover."""
     scenario = result.scenario
@@ -142,8 +153,7 @@ def benchmark_payload(
         if free is None
         else {
             "kpis": free.to_dict(),
-            "note": "the house without cooling over the period (after the same warm-up "
-            "without cooling): its cold discomfort no cooling-only controller can prevent",
+            "note": FREE_FLOATING_NOTES[len(result.modes) if result.modes != ("heat",) else 0],
         },
         "weather": weather.name,
         "period": {
