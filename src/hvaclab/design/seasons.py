@@ -5,10 +5,12 @@ A controller that heats is identified on heating data: its experiments run on th
 will run on (its house, unit and step, its weather data) over a window of that weather in the
 mode's season, the unit in that mode. :func:`season_plant` builds that plant; a period's days are
 *heating days* when their mean outdoor temperature is below :data:`HEATING_DAY_TEMP` and
-*cooling days* above :data:`COOLING_DAY_TEMP` (the heating limit temperatures of European
-practice lie at 12-15 °C; DIN V 4108-6 and the degree-day bases of EN ISO 15927-6 use 12 °C
-for the heating season). :func:`auto_modes` gives the modes a period calls for,
-:func:`check_season` the error for a heating period without winter.
+*cooling days* above :data:`COOLING_DAY_TEMP` (12 °C lies below the 15 °C from which
+Eurostat's heating degree days count, base 18 °C: a house with its internal and solar gains
+needs little heat between the two; 18 °C is near the 65 °F, 18.3 °C, base of US cooling
+degree days).
+:func:`auto_modes` gives the modes a period calls for, :func:`check_season` the error for a
+heating period without winter.
 
 The window is :data:`~hvaclab.design.experiments.MAX_HOURS` long (14 days; the whole period
 when shorter) and is, among the windows of whole days, the one whose mean outdoor temperature
@@ -157,8 +159,8 @@ def season_plant(plant: Plant, mode: str) -> Plant:
     """
     The plant of a mode's experiments: ``plant``'s house, unit and step on its season window.
 
-    The unit starts in ``mode``, the house at :data:`START_TEMP`. A cooling design on a period
-    that cools only is the plant itself (its first days), as it has always been.
+    The unit starts in ``mode``, the house at :data:`START_TEMP`. (A run that only cools
+    designs on the plant itself, its first days, as it always has: ``design(..., modes=None)``.)
 
     Parameters
     ----------
