@@ -444,7 +444,9 @@ def test_kpis_identical_serially_and_on_one_or_two_dask_workers(tmp_path):
         assert (summary.done, summary.failed) == (len(camp.cases), 0)
         frames[label] = _rows(tmp_path / label).sort_index()
     serial = frames["serial"][list(REPRODUCIBLE_KPIS)].to_numpy()
-    assert np.isfinite(serial).all()
+    # Every KPI a number, but a mode's COP where the mode delivered nothing (heating here).
+    numbers = [k for k in REPRODUCIBLE_KPIS if k != "cop_heat"]
+    assert np.isfinite(frames["serial"][numbers].to_numpy()).all()
     for label in ("one", "two"):
         other = frames[label][list(REPRODUCIBLE_KPIS)].to_numpy()
         # Same code, same seeds, same identification: equal to rounding (1e-12, relative).
