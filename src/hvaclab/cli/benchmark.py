@@ -260,8 +260,8 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     heats = result.scenario.heats
     columns = (
         ("controller", None), ("energy [kWh]", "energy_elec"),
-        *((("heating [kWh]", "energy_elec_heat"), ("COP heat", "cop_heat"),
-           ("COP cool", "cop_cool")) if heats else ()),
+        *((("heating [kWh]", "energy_elec_heat"), ("COP heat", "cop_heat")) if heats else ()),
+        *((("COP cool", "cop_cool"),) if heats and "cool" in result.modes else ()),
         ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
         ("discomfort [K h]", "discomfort"),
         *((("own [K h]", "discomfort_attributable"),) if cold_alone else ()),
