@@ -74,7 +74,7 @@ class CaseResult:
         """
         from hvaclab.report.figures import plot_plant_run
 
-        return plot_plant_run(self.test_run.plant, band=self.scenario.band,
+        return plot_plant_run(self.test_run.plant, band=self.scenario.score_band,
                               title=self.controller, ax=ax)  # fmt: skip
 
 
@@ -118,8 +118,8 @@ def run_case(
     if isinstance(controller, str):
         cid = controller
         objective = home.objective if home is not None else None
-        built, used = build(cid, plant, settings, band=scenario.band, design=design,
-                            objective=objective)  # fmt: skip
+        built, used = build(cid, plant, settings, design=design, objective=objective,
+                            **scenario.build_context())  # fmt: skip
     else:
         if settings:
             raise ConfigError("run_case: settings go with a controller id, not a controller")
@@ -133,7 +133,8 @@ def run_case(
     change = stored_heat_change(
         ts.iloc[0], run.plant.final, plant.network, scenario.house.moisture_capacity
     )
-    score = kpis(ts, plant.dt, scenario.band, test.controller_log, heat_stored_change=change)
+    score = kpis(ts, plant.dt, scenario.score_band, test.controller_log,
+                 heat_stored_change=change)  # fmt: skip
     scored = score_home(scenario, test, plant.dt) if home is not None else None
     return CaseResult(scenario, cid, run, score, change, used, own, scored)
 

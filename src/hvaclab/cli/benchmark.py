@@ -95,7 +95,8 @@ def benchmark(
         str | None,
         typer.Option(
             help="Interval of the written time series, e.g. 60s (a multiple of --dt; default "
-            "60s for periods longer than 7 days, the plant step otherwise)."
+            "60s for periods longer than 7 days, 300s beyond 150 days, the plant step "
+            "otherwise)."
         ),
     ] = None,
     timeseries: Annotated[
@@ -147,6 +148,14 @@ def benchmark(
             help="Let a period longer than the weather's year repeat it (without it, an error)."
         ),
     ] = False,
+    modes: Annotated[
+        str | None,
+        typer.Option(
+            help="The unit's modes: cool, heat or heat,cool (default: [changeover] modes of "
+            "--config, else what the period calls for: heating where a day's mean is below "
+            "12 °C, cooling where one is above 18 °C)."
+        ),
+    ] = None,
 ):
     """The study's comparison in one command: identify, run every controller, report.
 
@@ -158,8 +167,9 @@ def benchmark(
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.bench.config import BenchmarkConfig, load_config
     from hvaclab.bench.sensitivity import ranking_sensitivity
-    from hvaclab.comfort import comfort_definition
+    from hvaclab.comfort import comfort_definition, heating_definition
     from hvaclab.control import spec
+    from hvaclab.control.changeover import check_modes
     from hvaclab.control.registry import check_settings
     from hvaclab.parallel import Background
     from hvaclab.plant.house import HouseParams, house_preset
@@ -176,7 +186,10 @@ def benchmark(
     for cid in ids:  # names and values of every controller's settings, before any work
         check_settings(cid, settings.controllers.get(cid, {}))
     if comfort is not None:
-        settings = dataclasses.replace(settings, band=comfort_definition(comfort))
+        settings = dataclasses.replace(settings, band=comfort_definition(comfort),
+                                       heating_band=heating_definition(comfort))  # fmt: skip
+    if modes is not None:
+        settings = dataclasses.replace(settings, modes=check_modes(modes, "--modes"))
     if house is not None:
         settings = dataclasses.replace(settings, house=house_preset(house))
     from hvaclab.bench import season
@@ -186,8 +199,8 @@ def benchmark(
     wx = source.select(start, 48.0 if hours is None else hours, repeat=repeat_weather)
     long_run = season.is_long(wx.duration / 3600.0)
     step = _seconds(resample, "--resample") if resample is not None else None
-    if step is None and long_run:
-        step = season.RESAMPLE_DEFAULT
+    if step is None:
+        step = season.default_resample(wx.duration / 3600.0)
     if timeseries is not None and timeseries not in ("csv", "parquet"):
         raise ConfigError(f"--timeseries {timeseries!r}: expected csv or parquet")
     ts_format = timeseries or ("parquet" if long_run else "csv")
@@ -198,6 +211,9 @@ def benchmark(
     scenario = settings.scenario(wx, dt=dt, warmup_hours=warmup, warmup_source=source,
                                  forecast=ForecastSpec.parse(forecast), seed=seed)  # fmt: skip
     _ = scenario.warmup_weather  # the warm-up's weather, checked before any work
+    from hvaclab.design.seasons import check_season
+
+    check_season(scenario.plant_weather, scenario.modes, "the benchmark's period")
     if not (math.isfinite(max_discomfort) and max_discomfort >= 0.0):
         raise ConfigError(f"--max-discomfort {max_discomfort} K h must be a finite number >= 0")
     given = {}
@@ -328,9 +344,12 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     )
     table = Table(title=Text(title))
     free = result.free_floating
-    cold_alone = result.cold_without_cooling  # then a controller's "own" discomfort differs
+    cold_alone = result.discounted  # then a controller's "own" discomfort differs
+    heats = result.scenario.heats
     columns = (
         ("controller", None), ("energy [kWh]", "energy_elec"),
+        *((("heating [kWh]", "energy_elec_heat"), ("COP heat", "cop_heat")) if heats else ()),
+        *((("COP cool", "cop_cool"),) if heats and "cool" in result.modes else ()),
         ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
         ("discomfort [K h]", "discomfort"),
         *((("own [K h]", "discomfort_attributable"),) if cold_alone else ()),
@@ -350,12 +369,15 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         table.add_row(Text(cid + mark), *(Text(c) for c in cells))
     console = make_console()
     console.print(table)
-    counted = (
-        f" of its own (below the band: beyond the {free.discomfort_cold:.1f} K h of the house "
-        "without cooling)"
-        if free is not None and cold_alone
-        else ""
-    )
+    counted = ""
+    if free is not None and cold_alone:
+        side, own, unit = (
+            ("above", free.discomfort_hot, "heating") if result.modes == ("heat",)
+            else ("below", free.discomfort_cold, "cooling")
+        )  # fmt: skip
+        counted = (
+            f" of its own ({side} the band: beyond the {own:.1f} K h of the house without {unit})"
+        )
     per = (
         ""
         if abs(wx.duration / 3600 - LIMIT_HOURS) < 1e-9
@@ -374,6 +396,11 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
         console.print(
             Text(f"no recommendation: no controller kept discomfort <= {limit:.3g} K h{per}"
                  f"{counted}")
+        )  # fmt: skip
+    for name, verdict in result.season_verdicts(max_discomfort).items():
+        console.print(
+            Text(f"{name}: {verdict['recommended'] or 'none'} recommended (least energy with "
+                 f"discomfort <= {verdict['limit']:.3g} K h over {verdict['days']:g} days)")
         )  # fmt: skip
     designed = ", ".join(
         f"{name} ({'on this plant' if rec['designed_on_simulated_plant'] else rec['source']})"

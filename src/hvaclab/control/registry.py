@@ -37,9 +37,10 @@ if TYPE_CHECKING:
     from hvaclab.control.base import Controller
 
 #: Context a controller may take from the run, besides its own settings: the comfort band,
-#: the unit's smallest running command and what the home minimises
-#: (:class:`~hvaclab.home.objective.Objective`).
-CONTEXT = ("band", "command_min", "objective")
+#: the unit's smallest running command, what the home minimises
+#: (:class:`~hvaclab.home.objective.Objective`) and the mode it cools or heats in (a controller
+#: whose build takes ``mode`` can heat).
+CONTEXT = ("band", "command_min", "objective", "mode")
 
 
 @dataclass(frozen=True)
@@ -92,8 +93,9 @@ class ControllerSpec:
     def uses(self) -> frozenset[str]:
         """Which of the run's context (:data:`CONTEXT`) it takes.
 
-        ``"band"`` (the comfort band), ``"command_min"`` (the unit's smallest running command)
-        and ``"objective"`` (what the home minimises).
+        ``"band"`` (the comfort band), ``"command_min"`` (the unit's smallest running command),
+        ``"objective"`` (what the home minimises) and ``"mode"`` (``"cool"`` or ``"heat"``: a
+        controller that takes it can heat).
         """
         return frozenset(c for c in CONTEXT if c in self.settings)
 
@@ -251,8 +253,10 @@ def reference_id() -> str:
 
 
 #: Where a run's context is set, for every controller at once.
-CONTEXT_SECTIONS = {"band": "[comfort]", "command_min": "[heat_pump]",
-                    "objective": "[home] or --objective"}  # fmt: skip
+CONTEXT_SECTIONS = {
+    "band": "[comfort]", "command_min": "[heat_pump]", "objective": "[home] or --objective",
+    "mode": "[changeover] modes",
+}  # fmt: skip
 #: The smallest running command :func:`check_settings` builds a model-free controller with to
 #: check its own settings, before the run's unit is known (any value in (0, 1) would do). [-]
 CHECK_COMMAND_MIN = 0.5
@@ -306,6 +310,7 @@ def make(
     band: Any = None,
     command_min: float | None = None,
     objective: Any = None,
+    mode: str | None = None,
     **settings: Any,
 ) -> Controller:
     """
@@ -327,6 +332,8 @@ def make(
         model's when it is not given (:func:`hvaclab.design.build` passes the plant's). [-]
     objective : Objective, optional
         What the home minimises, for the grid-aware controllers (ignored by the others).
+    mode : {"cool", "heat"}, optional
+        The mode it runs the unit in, for controllers that take one (default: theirs, cooling).
     **settings
         The controller's own settings (``spec.settings``); they win over the context.
 
@@ -345,7 +352,7 @@ def make(
         )
     if s.design is None and design is not None:
         raise ConfigError(f"controller {controller_id!r} is model-free; it takes no design")
-    context = {"band": band, "command_min": command_min, "objective": objective}
+    context = {"band": band, "command_min": command_min, "objective": objective, "mode": mode}
     for name in s.uses:
         if context[name] is not None:
             settings.setdefault(name, context[name])

@@ -31,7 +31,7 @@ from hvaclab.control import reference_id
 from hvaclab.errors import ConfigError
 from hvaclab.parallel import Background, fork_map
 from hvaclab.report import figures as fig
-from hvaclab.report import season_figures
+from hvaclab.report import season_figures, year_figures
 from hvaclab.report.home import home_day, plot_home_day
 from hvaclab.report.html import render_report
 from hvaclab.units import SECONDS_PER_HOUR
@@ -62,10 +62,13 @@ def benchmark_provenance(
     )  # fmt: skip
 
 
-def season_payload(result: BenchmarkResult) -> dict[str, Any] | None:
-    """A long run's month-by-month KPIs and weekly savings for ``kpis.json``.
+def season_payload(
+    result: BenchmarkResult, max_discomfort: float = ACCEPTABLE_DISCOMFORT
+) -> dict[str, Any] | None:
+    """A long run's month-by-month KPIs, weekly savings and seasons for ``kpis.json``.
 
-    None for a short run.
+    None for a short run. ``seasons`` holds the verdict of each season
+    (:meth:`BenchmarkResult.season_verdicts`).
     """
     if not result.monthly:
         return None
@@ -77,6 +80,8 @@ def season_payload(result: BenchmarkResult) -> dict[str, Any] | None:
             for cid, table in result.monthly.items()
         },
         "weekly_energy": {cid: series.to_dict() for cid, series in result.weekly.items()},
+        "seasons": result.season_verdicts(max_discomfort),
+        "modes": list(result.modes),
     }
     if reference in result.weekly and len(result.weekly[reference]):
         savings = season.weekly_savings(result.weekly, reference)
@@ -93,6 +98,28 @@ def _home_payload(result: BenchmarkResult) -> dict[str, Any]:
     if result.home is None:
         return {}
     return {"home": result.home.describe(), "home_units": result.home_units()}
+#: ``kpis.json``'s note on the free-floating house: heating only, cooling only, both.
+FREE_FLOATING_NOTES = (
+    "the house with the unit off over the period (after the same warm-up): its warm "
+    "discomfort no heating-only controller can prevent",
+    "the house without cooling over the period (after the same warm-up without cooling): its "
+    "cold discomfort no cooling-only controller can prevent",
+    "the house with the unit off over the period (after the same warm-up): the unit heats and "
+    "cools, so nothing of a controller's discomfort is discounted",
+)
+
+
+def modes_payload(result: BenchmarkResult) -> dict[str, Any]:
+    """The modes the unit ran in and, where it heats, both seasons' bands and the changeover."""
+    scenario = result.scenario
+    if not scenario.heats:
+        return {"modes": ["cool"]}
+    return {
+        "modes": list(scenario.modes),
+        "heating_band": scenario.heating_band.to_dict(),
+        "cooling_band": scenario.band.to_dict(),
+        "changeover": scenario.changeover.to_dict(),
+    }
 
 
 def benchmark_payload(
@@ -132,8 +159,7 @@ def benchmark_payload(
         if free is None
         else {
             "kpis": free.to_dict(),
-            "note": "the house without cooling over the period (after the same warm-up "
-            "without cooling): its cold discomfort no cooling-only controller can prevent",
+            "note": FREE_FLOATING_NOTES[len(result.modes) if result.modes != ("heat",) else 0],
         },
         "weather": weather.name,
         "period": {
@@ -141,6 +167,7 @@ def benchmark_payload(
             "hours": weather.duration / SECONDS_PER_HOUR,
         },
         "comfort": result.band.to_dict(),
+        "modes": modes_payload(result),
         "warmup": {
             "hours": result.warmup_hours,
             "weather": result.warmup_weather,
@@ -163,7 +190,7 @@ def benchmark_payload(
             "runout_weather": result.runout_weather,
             "runouts_met": {cid: end.met for cid, end in result.end_states.items()},
         },
-        "season": season_payload(result),
+        "season": season_payload(result, max_discomfort),
         "timeseries": {
             "step_s": result.resample_step,
             "note": "written at the plant step"
@@ -432,13 +459,17 @@ class EarlyFiles:
 
 def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Path, Callable]:
     """A long run's extra files: ``monthly.csv``, ``weekly.csv`` and three figures."""
+    monthly_figure = (
+        year_figures.plot_monthly_energy_by_mode if result.scenario.heats
+        else season_figures.plot_monthly_energy
+    )  # fmt: skip
     monthly = pd.concat(result.monthly, names=["controller"])
     weekly = pd.DataFrame(result.weekly).rename_axis("week")
     jobs: dict[Path, Callable[[Path], Any]] = {
         staging / "monthly.csv": functools.partial(io.write_frame_csv, frame=monthly),
         staging / "weekly.csv": functools.partial(io.write_frame_csv, frame=weekly),
         staging / "monthly.png": functools.partial(
-            _save_plot, functools.partial(season_figures.plot_monthly_energy, result.monthly)
+            _save_plot, functools.partial(monthly_figure, result.monthly)
         ),
         staging / "carpet.png": functools.partial(
             _save_plot,
