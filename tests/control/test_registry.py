@@ -1,5 +1,3 @@
-
-
 def test_lazily_built_controllers_name_their_build_functions_settings():
     # tou-precool, lp-dayahead and mpc-stochastic are registered without importing their
     # modules, so their setting names are written out: they must be the build's own.

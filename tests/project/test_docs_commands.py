@@ -100,11 +100,15 @@ def _load(data: dict, path: Path):
     from hvaclab.bench.config import load_config
     from hvaclab.hardware.chamber import parse_chamber_map
     from hvaclab.hardware.faults import parse_faults
+    from hvaclab.bench.config import SECTIONS
     from hvaclab.hardware.runtime import load_schedule
+    from hvaclab.home.tariff import parse_tariff
 
     first = next(iter(data))
-    if first in ("house", "heat_pump", "comfort", "controllers"):
+    if first in SECTIONS:
         return load_config(path)
+    if "currency" in data or "periods" in data:  # a tariff file (docs/home.md)
+        return parse_tariff(str(path))
     if first == "campaign":
         return parse_campaign(data, where=str(path), base=path.parent)
     if first in ("block", "repeat"):

@@ -349,7 +349,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     columns = (
         ("controller", None), ("energy [kWh]", "energy_elec"),
         *((("heating [kWh]", "energy_elec_heat"), ("COP heat", "cop_heat")) if heats else ()),
-        *((("COP cool", "cop_cool"),) if heats and "cool" in result.modes else ()),
+        *((("COP cool", "cop_cool"),) if heats and result.scenario.cools else ()),
         ("corrected [kWh]", "energy_elec_corrected"), ("± [kWh]", "energy_correction_uncertainty"),
         ("discomfort [K h]", "discomfort"),
         *((("own [K h]", "discomfort_attributable"),) if cold_alone else ()),

@@ -35,6 +35,8 @@ __all__ = [
 
 #: The unit's modes a controller can run it in.
 UNIT_MODES = ("cool", "heat")
+#: The two modes by name (a mode, not a fragment of a controller id such as tou-pre*cool*).
+COOL, HEAT = UNIT_MODES
 
 
 def check_modes(modes: object, where: str = "modes") -> tuple[str, ...]:

@@ -62,14 +62,14 @@ def economic_year_models(
     for mode in ("heat", "cool"):
         part = season_plant(plant, mode)
         duration = part.n_steps * part.dt
-        holds = {  # as economic_models: 1 to 8 h, shorter on a short record
-            "min_hold": min(SECONDS_PER_HOUR, duration / 24),
-            "max_hold": min(8 * SECONDS_PER_HOUR, duration / 6),
-        }
+        # As economic_models: holds of 1 to 8 h, shorter on a short record.
+        min_hold = min(SECONDS_PER_HOUR, duration / 24)
+        max_hold = min(8 * SECONDS_PER_HOUR, duration / 6)
         for k in range(N_EXPERIMENTS):
             data = run_excitation(
                 part, "multilevel", sample_time, seed=seed * N_EXPERIMENTS + k,
-                off_probability=0.4, power_average=True, **holds,
+                off_probability=0.4, power_average=True, min_hold=min_hold, max_hold=max_hold,
+                mode=mode,
             )  # fmt: skip
             u = data["speed"].to_numpy()
             temp_out = data["temp_out"].to_numpy()

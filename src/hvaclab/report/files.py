@@ -98,6 +98,8 @@ def _home_payload(result: BenchmarkResult) -> dict[str, Any]:
     if result.home is None:
         return {}
     return {"home": result.home.describe(), "home_units": result.home_units()}
+
+
 #: ``kpis.json``'s note on the free-floating house: heating only, cooling only, both.
 FREE_FLOATING_NOTES = (
     "the house with the unit off over the period (after the same warm-up): its warm "

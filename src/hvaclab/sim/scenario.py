@@ -17,7 +17,7 @@ from functools import cached_property
 from typing import Any
 
 from hvaclab.comfort import HEATING_DEFINITIONS, ComfortBand, SeasonalComfort, default_band
-from hvaclab.control.changeover import ChangeoverSettings, check_modes
+from hvaclab.control.changeover import COOL, ChangeoverSettings, check_modes
 from hvaclab.errors import ConfigError
 from hvaclab.home.home import Home
 from hvaclab.io import settings_hash
@@ -117,6 +117,11 @@ class Scenario:
     def heats(self) -> bool:
         """Whether the unit heats in this scenario."""
         return "heat" in self.modes
+
+    @property
+    def cools(self) -> bool:
+        """Whether the unit cools in this scenario."""
+        return COOL in self.modes
 
     @property
     def seasons(self) -> SeasonalComfort | None:
