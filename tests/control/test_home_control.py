@@ -198,3 +198,19 @@ def test_the_mpc_honours_a_demand_response_cap(models):
         commands[capped] = mpc.step(obs, home)
         assert mpc.plans_home(home) is capped
     assert commands[False] > 0.0 and commands[True] == 0.0
+
+
+def test_precool_heating_raises_the_setpoint_before_expensive_hours_and_sheds_below_the_band():
+    # The same rule in heat mode: pre-heating raises the set-point (within the band less the
+    # hysteresis), and a shed window keeps the unit off while the room stays above the band's
+    # lower limit less the tolerance.
+    from hvaclab.comfort import ComfortBand
+    from hvaclab.control.precool import PreCool
+
+    band = ComfortBand(20.0, 25.0)
+    heat = PreCool(band=band, command_min=0.23, mode="heat", shift=5.0)
+    assert heat.inner.action == "heat"
+    assert heat._precool == band.upper - heat.inner.hysteresis > heat._normal
+    cool = PreCool(band=ComfortBand(24.0, 27.0), command_min=0.23, shift=5.0)
+    assert cool._precool == 24.0 + cool.inner.hysteresis < cool._normal
+    assert heat._sheddable(band.lower - 0.4) and not heat._sheddable(band.lower - 0.6)

@@ -205,7 +205,10 @@ def test_home_assistant_commands_the_unit_and_a_lost_broker_is_a_fail_safe(tmp_p
         worker.start()
         try:
             # Discovery: the entity, available, idle in cool, the unit's temperature.
-            wait_for(lambda: ha.state.get("hvac_action") == "idle" and ha.state["available"],
+            # (each state is its own retained message: wait for all of them, not the first)
+            wait_for(lambda: ha.state.get("hvac_action") == "idle" and ha.state["available"]
+                     and {"hvac_mode", "temperature", "target_temp_low", "target_temp_high",
+                          "current_temperature"} <= set(ha.state),
                      10, "the entity")  # fmt: skip
             assert ha.config["unique_id"] == "hvaclab_lab1"
             assert ha.config["modes"] == ["off", "cool"]

@@ -97,10 +97,9 @@ def test_each_documented_command_parses(where, args):
 def _load(data: dict, path: Path):
     """Read a TOML block with the loader its first table names."""
     from hvaclab.bench.campaign import parse_campaign
-    from hvaclab.bench.config import load_config
+    from hvaclab.bench.config import SECTIONS, load_config
     from hvaclab.hardware.chamber import parse_chamber_map
     from hvaclab.hardware.faults import parse_faults
-    from hvaclab.bench.config import SECTIONS
     from hvaclab.hardware.runtime import load_schedule
     from hvaclab.home.tariff import parse_tariff
 

@@ -22,16 +22,15 @@ import numpy as np
 
 from hvaclab.comfort import default_band
 from hvaclab.control.base import ComfortBand, Controller
-from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI
-from hvaclab.errors import ConfigError
+from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI, check_mode
 from hvaclab.home.forecast import EVENT_SHED, EVENT_SHIFT, home_of
 from hvaclab.ranges import check_number, check_positive
 from hvaclab.units import SECONDS_PER_HOUR
 
 __all__ = ["PreCool"]
 
-#: Modes the rule knows, with the sign of their set-point shift.
-MODES = {"cooling": -1.0}
+#: The sign of the set-point shift in each mode: pre-cooling lowers it, pre-heating raises it.
+SHIFT_SIGN = {"cool": -1.0, "heat": 1.0}
 
 
 class PreCool(Controller):
@@ -55,8 +54,9 @@ class PreCool(Controller):
     shed_tolerance : float, default 0.5
         How far above the band's upper limit it lets the room go in a demand-response
         window before it runs. [K]
-    mode : str, default "cooling"
-        The unit's mode.
+    mode : {"cool", "heat"}, default "cool"
+        The unit's mode: heating, it pre-heats (the set-point raised, within the band) and a
+        demand-response window lets the room fall below the band's lower limit.
     """
 
     id = "tou-precool"
@@ -77,17 +77,14 @@ class PreCool(Controller):
         threshold: float = 0.5,
         pv_surplus: float = 800.0,
         shed_tolerance: float = 0.5,
-        mode: str = "cooling",
+        mode: str = "cool",
     ):
-        if mode not in MODES:
-            raise ConfigError(
-                f"tou-precool mode {mode!r}: the unit is cooling-only (expected cooling)"
-            )
+        self.action = check_mode(mode)
         self.band = band or default_band()
-        self.inner = PI(setpoint, hysteresis, kp, ti, sample_time, command_min, band=self.band)
+        self.inner = PI(setpoint, hysteresis, kp, ti, sample_time, command_min, band=self.band,
+                        mode=self.action)  # fmt: skip
         self.sample_time = self.inner.sample_time
         self.command_min = self.inner.command_min
-        self.mode = mode
         self.shift = check_number(shift, "tou-precool.shift", 0.0, 5.0)
         self.precool_hours = check_number(precool_hours, "tou-precool.precool_hours", 0.0, 24.0)
         self.lookahead_hours = check_positive("tou-precool.lookahead_hours", lookahead_hours)
@@ -97,10 +94,13 @@ class PreCool(Controller):
         self.horizon = max(
             1, math.ceil(self.lookahead_hours * SECONDS_PER_HOUR / self.sample_time)
         )
-        sign = MODES[mode]
-        lowest = self.band.lower + self.inner.hysteresis  # the PI switches off at sp - hysteresis
+        sign = SHIFT_SIGN[self.action]
         self._normal = self.inner.setpoint
-        self._precool = max(self._normal + sign * self.shift, lowest)
+        shifted = self._normal + sign * self.shift
+        if self.action == "cool":  # the PI switches off at the set-point less its hysteresis
+            self._precool = max(shifted, self.band.lower + self.inner.hysteresis)
+        else:
+            self._precool = min(shifted, self.band.upper - self.inner.hysteresis)
         self.reset()
 
     def reset(self, *, seed=None):
@@ -135,9 +135,15 @@ class PreCool(Controller):
                 self._state = 1.0
                 self.inner.setpoint = self._precool
         u = self.inner.step(observation, forecast)
-        if self._state == 2.0 and observation["temp_in"] <= self.band.upper + self.shed_tolerance:
+        if self._state == 2.0 and self._sheddable(observation["temp_in"]):
             return 0.0
         return u
+
+    def _sheddable(self, temp_in: float) -> bool:
+        """Whether a demand-response window may keep the unit off at this temperature."""
+        if self.action == "cool":
+            return temp_in <= self.band.upper + self.shed_tolerance
+        return temp_in >= self.band.lower - self.shed_tolerance
 
     def info(self):
         """The PI's signals and the rule's state: 0 normal, 1 pre-cooling, 2 shedding."""
