@@ -38,12 +38,18 @@ def test_a_heating_controller_keeps_a_winter_day_inside_its_band(winter_day, cid
     band = HEATING_DEFINITIONS["study"]  # 20-25 °C on air
     assert winter_day.score_band == band
     assert (ts["mode"] == 1).all() and case.kpis.energy_heat > 50.0  # it heated all day
-    # The PI holds the band throughout; On-Off undershoots its lower switching point by the
-    # tenths of a kelvin the compressor's start and ramp take (as it overshoots in cooling).
-    assert ts["temp_in"].min() >= band.lower - slack
+    # The PI holds the band outside the defrosts; On-Off undershoots its lower switching point
+    # by the tenths of a kelvin the compressor's start and ramp take (as it overshoots in
+    # cooling). A defrost stops the indoor fan for minutes: the room air then falls about a
+    # kelvin, and is back in the band within 20 min of the defrost's end.
+    defrost = ts["defrost"] == 1
+    assert defrost.any()
+    recovering = defrost.astype(float).rolling(120, min_periods=1).max() > 0  # 20 min at 10 s
+    assert ts["temp_in"][~recovering].min() >= band.lower - slack
+    assert ts["temp_in"][recovering].min() >= band.lower - 1.5
     assert ts["temp_in"].max() <= band.upper
-    if slack == 0.0:
-        assert case.kpis.discomfort == 0.0
+    if slack == 0.0:  # its only discomfort: the defrosts' dips
+        assert case.kpis.discomfort < 0.05 * case.kpis.defrosts
     assert case.kpis.cop_heat > 2.0 and np.isnan(case.kpis.cop_cool)
     assert case.kpis.energy_elec == pytest.approx(case.kpis.energy_elec_heat, rel=1e-12)
 

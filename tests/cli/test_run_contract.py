@@ -389,7 +389,9 @@ def test_simulate_controller_is_the_benchmarks_run(default_benchmark, tmp_path):
         if key in TIMING_KPIS:
             continue
         # The same run in the same process type: equal to rounding (1e-9 relative).
-        assert summary["kpis"][key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+        got = summary["kpis"][key]  # JSON has no NaN: a KPI without data is null
+        got = float("nan") if got is None else got
+        assert got == pytest.approx(value, rel=1e-9, abs=1e-9, nan_ok=True), key
     test = default_benchmark.test_run("mpc").plant.summary()
     assert summary["energy_elec"] == pytest.approx(test["energy_elec"], rel=1e-9)
     # Without the warm-up (--warmup 0) the run starts cold: other numbers.

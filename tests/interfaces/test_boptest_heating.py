@@ -4,7 +4,9 @@ a baseline that heats, and a heating period scored on the heating band."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from hvaclab.errors import ConfigError
 from hvaclab.interfaces.boptest.case import ResidentialCoolingCase
 from hvaclab.interfaces.boptest.data import default_data
 from hvaclab.interfaces.boptest.scenario import PERIOD_LENGTH, PERIOD_WARMUP, peak_and_typical
@@ -64,3 +66,23 @@ def test_a_heating_period_runs_the_baseline_heating_inside_the_heating_band():
     assert kpis["ener_tot"] > 0.0 and kpis["cost_tot"] > 0.0
     assert kpis["tdis_tot"] < 0.1  # the heating PI holds 20-25 °C (K h per zone)
     assert min(temps) > 19.5 and max(temps) < 25.0
+
+
+def test_boptests_heat_pump_names_drive_the_unit_as_its_own_do():
+    # A client written for bestest_hydronic_heat_pump sends oveHeaPumY_u / _activate and reads
+    # reaPHeaPum_y and reaHeaPumY_y: the same input and measurements as oveSpeed's.
+    runs = []
+    for body in ({"oveSpeed_u": 0.6, "oveSpeed_activate": 1},
+                 {"oveHeaPumY_u": 0.6, "oveHeaPumY_activate": 1}):  # fmt: skip
+        case = ResidentialCoolingCase()
+        case.set_scenario({"time_period": "peak_heat_day"})
+        case.set_step({"step": 3600.0})
+        runs.append([case.advance(body)[1] for _ in range(3)])
+    own, aliased = runs
+    for a, b in zip(own, aliased, strict=True):
+        assert a == b
+        assert a["reaPHeaPum_y"] == a["reaPEle_y"] > 0.0
+        assert a["reaHeaPumY_y"] == a["oveHeaPumY_u"] == 0.6
+    case = ResidentialCoolingCase()
+    with pytest.raises(ConfigError, match="the same input"):
+        case.advance({"oveSpeed_u": 0.5, "oveHeaPumY_u": 0.6, "oveSpeed_activate": 1})

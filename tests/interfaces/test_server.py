@@ -95,7 +95,13 @@ def test_metadata_follows_boptest(client):
     testid = select(client)
     assert ok(client.get(f"/name/{testid}")) == {"name": "residential_cooling"}
     inputs = ok(client.get(f"/inputs/{testid}"))
-    assert set(inputs) == {"oveSpeed_u", "oveSpeed_activate"}
+    # Ours, and the same input under BOPTEST's heat pump case's names.
+    assert set(inputs) == {
+        "oveSpeed_u",
+        "oveSpeed_activate",
+        "oveHeaPumY_u",
+        "oveHeaPumY_activate",
+    }
     assert inputs["oveSpeed_u"]["Minimum"] == 0.0 and inputs["oveSpeed_u"]["Maximum"] == 1.0
     measurements = ok(client.get(f"/measurements/{testid}"))
     assert measurements["reaTZon_y"]["Unit"] == "K" and measurements["reaPEle_y"]["Unit"] == "W"

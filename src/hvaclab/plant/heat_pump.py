@@ -462,6 +462,9 @@ def crankcase_power(speed_rps, temp_out, params: HeatPumpParams):
     params : HeatPumpParams
         Uses ``power_crankcase`` and ``temp_crankcase_on``.
     """
+    if isinstance(speed_rps, float) and isinstance(temp_out, float):  # skip numpy
+        stopped_cold = speed_rps <= 0.0 and temp_out < params.temp_crankcase_on
+        return params.power_crankcase if stopped_cold else 0.0
     on = (np.asarray(speed_rps) <= 0.0) & (np.asarray(temp_out) < params.temp_crankcase_on)
     result = np.where(on, params.power_crankcase, 0.0)
     return result if result.ndim else float(result)

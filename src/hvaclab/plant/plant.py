@@ -241,10 +241,11 @@ class Plant:
         """The compiled loop's heating inputs: the maps' grid and tables, or placeholders."""
         if self.heating_maps is None:
             grid, table, frosted = packing.empty_heating_tables()
-            self._kernel_heat_temperatures = np.zeros((16, 2))
+            self._kernel_heat_temperatures = (np.zeros((16, 2)), np.zeros((16, 2)))
             return (*grid, table, frosted)
-        grid, table, self._kernel_heat_temperatures = packing.map_tables(self.heating_maps[0])
-        _, frosted, _ = packing.map_tables(self.heating_maps[1])
+        grid, table, clean = packing.map_tables(self.heating_maps[0])
+        _, frosted, frosted_temperatures = packing.map_tables(self.heating_maps[1])
+        self._kernel_heat_temperatures = (clean, frosted_temperatures)  # the result's columns
         return (*grid, table, frosted)
 
     def _ensure_heating(self) -> None:
@@ -393,6 +394,8 @@ class Plant:
             return self._mode, False
         if mode == "off":
             return self._mode, True
+        if mode == "cool":  # the common case, checked once per unit: no lookup
+            return 0.0, False
         code = mode_code(mode, self.heat_pump)
         if code == 1.0:
             self._ensure_heating()
@@ -508,7 +511,7 @@ class Plant:
 
     def _unpack_state(self, state, k: int) -> None:
         """Take the loop's state vector back after ``k`` steps."""
-        values = [float(v) for v in state]
+        values = state.tolist() if isinstance(state, np.ndarray) else [float(v) for v in state]
         self._x = values[0:3]
         self._speed = values[3]
         self._lags = values[4:8]

@@ -190,17 +190,20 @@ def _refrigerant_temperatures(plant: Plant, log, temp_out, running):
         temp_evap[cooling], temp_cond[cooling] = both["temp_evap"], both["temp_cond"]
     rows = running & defrost  # the reversed cycle, its outdoor coil melting frost
     if rows.any():
-        both = plant.map.interpolate(
+        point = (
             log["speed_rps"][rows],
             log["temp_in"][rows],
             np.full(int(rows.sum()), kernel.TEMP_DEFROST_COIL),
             log["hum_ratio_in"][rows],
-            quantities=("temp_evap", "temp_cond"),
         )
-        temp_evap[rows], temp_cond[rows] = both["temp_evap"], both["temp_cond"]
+        if plant.fast:
+            at = kernel.interpolate_points(*point, *grid, plant._kernel_temperatures)
+            temp_evap[rows], temp_cond[rows] = at[:, 0], at[:, 1]
+        else:
+            both = plant.map.interpolate(*point, quantities=("temp_evap", "temp_cond"))
+            temp_evap[rows], temp_cond[rows] = both["temp_evap"], both["temp_cond"]
     rows = running & heating & ~defrost
     if rows.any() and plant.heating_maps is not None:
-        clean, frosted = plant.heating_maps
         blockage = np.minimum(log["frost_mass"][rows] / plant.heat_pump.frost_mass_defrost, 1.0)
         point = (
             log["speed_rps"][rows],
@@ -208,8 +211,15 @@ def _refrigerant_temperatures(plant: Plant, log, temp_out, running):
             temp_out[rows],
             plant._steps[4][: running.size][rows],
         )
-        a = clean.interpolate(*point, quantities=("temp_evap", "temp_cond"))
-        f = frosted.interpolate(*point, quantities=("temp_evap", "temp_cond"))
+        if plant.fast:  # the compiled interpolation on the heating maps' tables
+            heat_grid = plant._kernel_inputs[10:13]
+            clean, frosted = (kernel.interpolate_points(*point, *heat_grid, table)
+                              for table in plant._kernel_heat_temperatures)  # fmt: skip
+            a = {"temp_evap": clean[:, 0], "temp_cond": clean[:, 1]}
+            f = {"temp_evap": frosted[:, 0], "temp_cond": frosted[:, 1]}
+        else:
+            a, f = (m.interpolate(*point, quantities=("temp_evap", "temp_cond"))
+                    for m in plant.heating_maps)  # fmt: skip
         for name, column in (("temp_evap", temp_evap), ("temp_cond", temp_cond)):
             column[rows] = a[name] + (f[name] - a[name]) * blockage
     return temp_evap, temp_cond

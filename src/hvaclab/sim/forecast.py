@@ -49,12 +49,22 @@ class ForecastProvider:
     def _grid(self, step: float, horizon: int):
         """The truth on the grid k * step over the period plus a horizon, sampled once."""
         grid = self._grids.get(step)
-        needed = int(np.ceil(self.weather.duration / step)) + horizon + 1
+        if grid is not None and grid[0].size >= self._period_samples(step) + horizon + 1:
+            return grid
+        needed = self._period_samples(step) + horizon + 1
         if grid is None or grid[0].size < needed:
             times = np.clip(step * np.arange(needed), 0.0, self.weather.duration)
             sample = self.weather.sample(times)
             grid = self._grids[step] = (sample["temp_out"], sample["ghi"])
         return grid
+
+    def _period_samples(self, step: float) -> int:
+        """Samples of ``step`` over the period (cached: asked at every controller call)."""
+        counts = self.__dict__.setdefault("_counts", {})
+        count = counts.get(step)
+        if count is None:
+            count = counts[step] = int(np.ceil(self.weather.duration / step))
+        return count
 
     def _truth(self, time: float, step: float, horizon: int):
         k = time / step

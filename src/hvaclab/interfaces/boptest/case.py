@@ -40,6 +40,7 @@ from hvaclab.interfaces.boptest.kpis import KpiAccumulator
 from hvaclab.interfaces.boptest.points import (
     FORECAST_POINTS,
     INPUT_ACTIVATE,
+    INPUT_ALIASES,
     INPUT_U,
     INPUTS,
     PRICE_POINTS,
@@ -332,6 +333,7 @@ class ResidentialCoolingCase:
         for key in body:
             if key not in INPUTS:
                 raise ConfigError(f"Unexpected input variable: {key}.")
+        body = _unaliased(body)
         active = read_flag(body.get(INPUT_ACTIVATE), INPUT_ACTIVATE)
         value = body.get(INPUT_U)
         warning = ""
@@ -527,3 +529,18 @@ class ResidentialCoolingCase:
         """
         price = self.scenario["electricity_price"]
         return "Queried KPIs successfully.", self._kpis.totals(self._window, price)
+
+
+def _unaliased(body: dict) -> dict:
+    """The inputs under their own names (BOPTEST's heat pump names stand for them)."""
+    out = dict(body)
+    for alias, name in INPUT_ALIASES.items():
+        if alias in out:
+            value = out.pop(alias)
+            if name in out and out[name] != value:
+                raise ConfigError(
+                    f"Inputs {alias} and {name} are the same input; got {value!r} and "
+                    f"{out[name]!r}."
+                )
+            out[name] = value
+    return out

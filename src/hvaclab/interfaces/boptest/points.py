@@ -18,6 +18,14 @@ INPUT_U = "oveSpeed_u"
 INPUT_ACTIVATE = "oveSpeed_activate"
 #: Range of the command input. [1]
 U_MIN, U_MAX = 0.0, 1.0
+#: The same input under the name of BOPTEST's heat pump case (``bestest_hydronic_heat_pump``'s
+#: ``oveHeaPumY``, "heat pump modulating signal for compressor speed between 0 (not working)
+#: and 1 (working at maximum capacity)"; its ``models/wrapped.mo``): a client written for that
+#: case drives the unit unmodified, heating or cooling.
+HEAT_PUMP_U = "oveHeaPumY_u"
+HEAT_PUMP_ACTIVATE = "oveHeaPumY_activate"
+#: Each alias and the input it stands for.
+INPUT_ALIASES = {HEAT_PUMP_U: INPUT_U, HEAT_PUMP_ACTIVATE: INPUT_ACTIVATE}
 
 #: ``GET /inputs``: name -> Unit, Description, Minimum, Maximum (BOPTEST's metadata keys).
 INPUTS = {
@@ -33,6 +41,21 @@ INPUTS = {
     INPUT_ACTIVATE: {
         "Unit": None,
         "Description": f"Activation of {INPUT_U} (1: override the baseline controller)",
+        "Minimum": None,
+        "Maximum": None,
+    },
+    HEAT_PUMP_U: {
+        "Unit": "1",
+        "Description": (
+            f"Heat pump modulating signal for compressor speed (BOPTEST's heat pump name; the "
+            f"same input as {INPUT_U})"
+        ),
+        "Minimum": U_MIN,
+        "Maximum": U_MAX,
+    },
+    HEAT_PUMP_ACTIVATE: {
+        "Unit": None,
+        "Description": f"Activation of {HEAT_PUMP_U} (the same flag as {INPUT_ACTIVATE})",
         "Minimum": None,
         "Maximum": None,
     },
@@ -53,6 +76,12 @@ MEASUREMENTS = {
     "reaSpe_y": _meta("1", "Actual compressor speed in command units (0.23 = 30 rps, 1 = 120)"),
     "reaCom_y": _meta("1", "Compressor command applied (override or baseline)"),
     "reaOn_y": _meta("1", "Compressor running (1) or stopped (0)"),
+    "reaPHeaPum_y": _meta(
+        "W", "Heat pump electrical power (BOPTEST's heat pump name of reaPEle_y)"
+    ),
+    "reaHeaPumY_y": _meta(
+        "1", "Heat pump modulating signal applied (BOPTEST's heat pump name of reaCom_y)"
+    ),
 }
 
 #: ``GET /forecast_points`` (BOPTEST's names, ``docs/design/source/tables``).
@@ -117,6 +146,10 @@ def measurement_points(values: dict) -> dict:
         "reaSpe_y": values["speed"],
         "reaCom_y": values["command"],
         "reaOn_y": values["running"],
+        "reaPHeaPum_y": values["power_elec"],
+        "reaHeaPumY_y": values["command"],
         INPUT_U: values["command"],
         INPUT_ACTIVATE: values["activate"],
+        HEAT_PUMP_U: values["command"],
+        HEAT_PUMP_ACTIVATE: values["activate"],
     }
