@@ -141,7 +141,8 @@ def test_a_lost_emulator_puts_the_runtime_in_fail_safe_and_back(tmp_path):
         alarm_time = runtime.alarms[-1][0]
         assert runtime.alarms[-1][1] == "comm"
         assert alarm_time - down <= 2 * period
-        assert runtime.mode == "failsafe"
+        # The alarm is raised, then the mode set: wait for the second, not the first.
+        wait_for(lambda: runtime.mode == "failsafe", 10, "the fail-safe mode")
         # The unit's own watchdog hands it back to its thermostat meanwhile.
         wait_for(lambda: not emu.remote, 60, "the unit's watchdog")
         emu.network(True)

@@ -143,6 +143,10 @@ class ClosedLoop:
         The home run beside the plant (:class:`~hvaclab.sim.home.HomeRuntime`): the controller
         then receives a :class:`~hvaclab.home.forecast.HomeForecast` and may dispatch the
         battery.
+    compiled : bool, default True
+        Let :meth:`run` use the compiled loop of the classical controllers
+        (:mod:`hvaclab.sim.compiled`: On-Off, the PIs, the gradient rule, their changeover) where
+        it applies; False: always the Python loop, the reference it is tested against.
 
     Notes
     -----
@@ -161,9 +165,11 @@ class ClosedLoop:
         seed: int | None = 0,
         initial: PlantState | None = None,
         home: HomeRuntime | None = None,
+        compiled: bool = True,
     ):
         if not isinstance(plant, Plant):
             raise ConfigError("ClosedLoop needs a Plant")
+        self.compiled = bool(compiled)
         if controller is not None and not isinstance(controller, Controller):
             raise ConfigError(
                 "the controller must follow hvaclab's protocol (hvaclab.control.Controller: "
@@ -192,6 +198,7 @@ class ClosedLoop:
         self._mode: str | None = None
         self._rows: list[dict[str, float]] = []
         self._times: list[float] = []
+        self._compiled_logs: list[pd.DataFrame] = []  # the compiled loop's (before any rows)
         self._overridden = False
         return self.observation
 
@@ -292,6 +299,13 @@ class ClosedLoop:
         plant = self.plant
         period = self._period_steps * plant.dt
         if override is None and plant.k % self._period_steps == 0:
+            if not self._rows:
+                from hvaclab.sim.compiled import run_compiled, usable
+
+                code = usable(self)
+                if code is not None:  # On-Off, a PI, the gradient rule, their changeover
+                    self._compiled_logs.append(run_compiled(self, code))
+                    return self.result()
             # The common case, without advance()'s checks: one call, one held command.
             while not plant.done:
                 self._call_controller(None)
@@ -305,6 +319,8 @@ class ClosedLoop:
     def result(self) -> ClosedLoopResult:
         """The run so far."""
         log = pd.DataFrame(self._rows, index=pd.Index(self._times, name="time", dtype=float))
+        if self._compiled_logs:
+            log = pd.concat([*self._compiled_logs, log]) if self._rows else self._compiled_logs[0]
         if self._overridden and "override" not in log:
             log["override"] = np.nan
         controller = self.controller.id if self.controller is not None else "none"
