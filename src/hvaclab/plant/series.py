@@ -148,11 +148,12 @@ def plant_result(plant: Plant) -> PlantResult:
     }
     cooling_rows = running & ~heating
     heating_rows = running & heating & ~defrost
-    grid_exits = count_grid_exits(plant.map, frame[cooling_rows])
+    conditions = frame[["temp_in", "temp_out", "hum_ratio_in"]]  # not the whole frame's rows
+    grid_exits = count_grid_exits(plant.map, conditions[cooling_rows])
     if plant.heating_maps is not None and heating_rows.any():
         grid_exits += count_grid_exits(
             plant.heating_maps[0],
-            frame[heating_rows],
+            conditions[heating_rows],
             fourth=plant._steps[4][:n][heating_rows],
         )
     return PlantResult(
