@@ -504,9 +504,13 @@ def run_benchmark(
             home = run.home
             if home is not None:
                 home = season.resample(home, plant.dt, resample_step)
-            run = dataclasses.replace(
-                run, plant=season.resample_result(run.plant, resample_step), home=home
-            )
+            resampled = season.resample_result(run.plant, resample_step)
+            # The controller log at the written stamps: what the time series' join reads
+            # (each stamp takes the last call at or before it); a year of 60 s calls is 30 MB.
+            log = run.controller_log
+            if len(log):
+                log = log.reindex(resampled.timeseries.index, method="ffill")
+            run = dataclasses.replace(run, plant=resampled, home=home, controller_log=log)
         out["run"] = run
         return out
 

@@ -209,15 +209,17 @@ class Plant:
                 net.frac_mass * radiant,
             ]
         )
+        # The boundary the result reads (phi's rows are rebuilt from these where it needs them:
+        # a year of phi is 126 MB, :func:`boundary_product`).
         self._boundary = {
             "temp_out": sample["temp_out"],
             "hum_ratio_out": sample["hum_ratio_out"],
             "pressure": sample["pressure"],
             "power_solar": solar,
             "power_internal": internal,
-            "phi": phi,
         }
         forced = self._bd @ phi  # the house update's part that does not depend on the unit
+        del phi
         # Per-step arrays (the compiled loop's inputs); the reference loop takes them as lists.
         self._steps = (
             np.ascontiguousarray(forced[0], dtype=float),

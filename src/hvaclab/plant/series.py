@@ -53,12 +53,17 @@ def plant_result(plant: Plant) -> PlantResult:
     # compressor and for its delay after a stop).
     power_fan_in = log["power_fan_in"]
     # Step-average house temperatures (exact), for the envelope flows.
-    phi = b["phi"].copy()
-    phi[2] = phi[2] - log["power_sens"] + power_fan_in
+    # The unit's share of the air node's gains, added to the boundary's (a year's phi is 126 MB:
+    # not copied to change one row).
+    phi = _phi_rows(plant, b)
+    unit_air = power_fan_in - log["power_sens"]
     x = np.stack([log["temp_in"], log["temp_mass"]])
-    x_mean = plant._am @ x + plant._bm @ phi
+    x_mean = plant._am @ x + _times_phi(plant._bm, phi)
+    x_mean += plant._bm[:, 2:3] * unit_air
     _, _, c_s = net.continuous()
-    temp_surface = c_s[:2] @ x_mean + c_s[2:] @ phi
+    # c_s: the surface node's coefficients of the two states, then of phi's five rows.
+    temp_surface = c_s[:2] @ x_mean + _times_phi(c_s[None, 2:], phi)[0]
+    temp_surface += c_s[2 + 2] * unit_air
     temp_out = b["temp_out"]
     envelope = (
         net.h_ve * (temp_out - x_mean[0])
@@ -68,8 +73,10 @@ def plant_result(plant: Plant) -> PlantResult:
     )
     # Gains as the nodes receive them: ISO 13790's split sends a share of the radiant
     # gains (h_win / (9.1 A_t)) straight back out through the glazing.
-    gains = b["phi"][2] + b["phi"][3] + b["phi"][4] + power_fan_in
+    del temp_surface, x_mean
+    gains = phi[2]() + phi[3]() + phi[4]() + power_fan_in
     power_house = envelope + gains
+    del envelope, gains
     power_fans = fan_power(speed_rps, hp, log["fan_out_fraction"])
     power_fans = power_fans + np.where(running, 0.0, power_fan_in)  # the indoor fan's delay
     # In a defrost the outdoor fan stands still: the fans draw what the indoor one does.
@@ -87,15 +94,18 @@ def plant_result(plant: Plant) -> PlantResult:
             running & ~defrost, np.where(heating, power_heat, power_cool) / power_elec, np.nan
         )
     # Operative temperature: 0.3 air + 0.7 surface (star) node (ISO 13790, eq. C.12).
-    temp_surface_start = c_s[:2] @ x + c_s[2:] @ phi
+    temp_surface_start = c_s[:2] @ x + _times_phi(c_s[None, 2:], phi)[0]
+    temp_surface_start += c_s[2 + 2] * unit_air
+    del x, unit_air
     frame = pd.DataFrame(
         {
             "command": log["command"],
             "speed": speed_to_command(speed_rps, hp),
             "speed_rps": speed_rps,
-            "running": running.astype(int),
-            "mode": log["mode"].astype(int),
-            "defrost": defrost.astype(int),
+            # flags as one byte each (a year's three int64 columns were 76 MB)
+            "running": running.astype(np.int8),
+            "mode": log["mode"].astype(np.int8),
+            "defrost": defrost.astype(np.int8),
             "temp_in": log["temp_in"],
             "temp_op": OPERATIVE_AIR * log["temp_in"] + OPERATIVE_SURFACE * temp_surface_start,
             "temp_mass": log["temp_mass"],
@@ -167,6 +177,38 @@ def plant_result(plant: Plant) -> PlantResult:
         start=plant.weather.start,
         grid_exits=grid_exits,
     )
+
+
+def _phi_rows(plant: Plant, b: dict) -> list:
+    """
+    The house's five boundary inputs, each a function that computes its row when asked.
+
+    ISO 13790's outdoor and ground temperatures and the air, surface and mass nodes' gains,
+    rebuilt from the plant's boundary as :meth:`Plant._prepare_boundary` built them, so that
+    the 5 x n matrix is never held whole.
+    """
+    net, house = plant.network, plant.house
+    internal, solar = b["power_internal"], b["power_solar"]
+
+    def radiant():
+        return 0.5 * internal + solar
+
+    return [
+        lambda: b["temp_out"],
+        lambda: np.full(internal.shape, house.temp_ground),
+        lambda: 0.5 * internal,
+        lambda: net.frac_surface * radiant(),
+        lambda: net.frac_mass * radiant(),
+    ]
+
+
+def _times_phi(matrix: np.ndarray, phi: list) -> np.ndarray:
+    """``matrix @ phi`` row by row of phi (:func:`_phi_rows`)."""
+    out = None
+    for j, row in enumerate(phi):
+        term = matrix[:, j : j + 1] * row()
+        out = term if out is None else out + term
+    return out
 
 
 def _refrigerant_temperatures(plant: Plant, log, temp_out, running):
