@@ -204,10 +204,9 @@ def _phi_rows(plant: Plant, b: dict) -> list:
 
 def _times_phi(matrix: np.ndarray, phi: list) -> np.ndarray:
     """``matrix @ phi`` row by row of phi (:func:`_phi_rows`)."""
-    out = None
-    for j, row in enumerate(phi):
-        term = matrix[:, j : j + 1] * row()
-        out = term if out is None else out + term
+    out = matrix[:, 0:1] * phi[0]()
+    for j, row in enumerate(phi[1:], start=1):
+        out = out + matrix[:, j : j + 1] * row()
     return out
 
 
