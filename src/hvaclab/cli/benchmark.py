@@ -400,7 +400,7 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
     for name, verdict in result.season_verdicts(max_discomfort).items():
         console.print(
             Text(f"{name}: {verdict['recommended'] or 'none'} recommended (least energy with "
-                 f"discomfort <= {verdict['limit']:.3g} K h over {verdict['days']:g} days)")
+                 f"discomfort <= {verdict['limit']:.3g} K h over {verdict['days']:.3g} days)")
         )  # fmt: skip
     designed = ", ".join(
         f"{name} ({'on this plant' if rec['designed_on_simulated_plant'] else rec['source']})"
