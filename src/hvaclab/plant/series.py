@@ -216,54 +216,51 @@ def _refrigerant_temperatures(plant: Plant, log, temp_out, running):
     temp_evap, temp_cond = np.full(n, np.nan), np.full(n, np.nan)
     heating = log["mode"] == 1.0
     defrost = log["defrost"] == 1.0
-    cooling = running & ~heating
-    points = (
-        log["speed_rps"][cooling],
-        log["temp_in"][cooling],
-        temp_out[cooling],
-        log["hum_ratio_in"][cooling],
-    )
-    if plant.fast:
-        grid = plant._kernel_inputs[6:9]
-        at = kernel.interpolate_points(*points, *grid, plant._kernel_temperatures)
-        temp_evap[cooling], temp_cond[cooling] = at[:, 0], at[:, 1]
-    else:
-        both = plant.map.interpolate(*points, quantities=("temp_evap", "temp_cond"))
-        temp_evap[cooling], temp_cond[cooling] = both["temp_evap"], both["temp_cond"]
-    rows = running & defrost  # the reversed cycle, its outdoor coil melting frost
-    if rows.any():
-        point = (
-            log["speed_rps"][rows],
-            log["temp_in"][rows],
-            np.full(int(rows.sum()), kernel.TEMP_DEFROST_COIL),
-            log["hum_ratio_in"][rows],
-        )
+    speed, temp_in, hum_in = log["speed_rps"], log["temp_in"], log["hum_ratio_in"]
+    grid: tuple = plant._kernel_inputs[6:9] if plant.fast else ()
+
+    def cooling_map(rows, outdoor):
+        """The cooling map's temperatures at some rows (outdoor: the outdoor coil's air)."""
+        point = (speed[rows], temp_in[rows], outdoor, hum_in[rows])
         if plant.fast:
             at = kernel.interpolate_points(*point, *grid, plant._kernel_temperatures)
-            temp_evap[rows], temp_cond[rows] = at[:, 0], at[:, 1]
-        else:
-            both = plant.map.interpolate(*point, quantities=("temp_evap", "temp_cond"))
-            temp_evap[rows], temp_cond[rows] = both["temp_evap"], both["temp_cond"]
-    rows = running & heating & ~defrost
-    if rows.any() and plant.heating_maps is not None:
+            return at[:, 0], at[:, 1]
+        both = plant.map.interpolate(*point, quantities=("temp_evap", "temp_cond"))
+        return both["temp_evap"], both["temp_cond"]
+
+    maps = plant.heating_maps
+
+    def heating_maps(rows):
+        """The clean and frosted heating maps' temperatures, weighed by the coil's blockage."""
+        assert maps is not None  # (only asked for when the unit has heated)
         blockage = np.minimum(log["frost_mass"][rows] / plant.heat_pump.frost_mass_defrost, 1.0)
-        point = (
-            log["speed_rps"][rows],
-            log["temp_in"][rows],
-            temp_out[rows],
-            plant._steps[4][: running.size][rows],
-        )
+        point = (speed[rows], temp_in[rows], temp_out[rows], plant._steps[4][:n][rows])
         if plant.fast:  # the compiled interpolation on the heating maps' tables
             heat_grid = plant._kernel_inputs[10:13]
             clean, frosted = (kernel.interpolate_points(*point, *heat_grid, table)
                               for table in plant._kernel_heat_temperatures)  # fmt: skip
-            a = {"temp_evap": clean[:, 0], "temp_cond": clean[:, 1]}
-            f = {"temp_evap": frosted[:, 0], "temp_cond": frosted[:, 1]}
+            pairs = ((clean[:, 0], frosted[:, 0]), (clean[:, 1], frosted[:, 1]))
         else:
             a, f = (m.interpolate(*point, quantities=("temp_evap", "temp_cond"))
-                    for m in plant.heating_maps)  # fmt: skip
-        for name, column in (("temp_evap", temp_evap), ("temp_cond", temp_cond)):
-            column[rows] = a[name] + (f[name] - a[name]) * blockage
+                    for m in maps)  # fmt: skip
+            pairs = ((a["temp_evap"], f["temp_evap"]), (a["temp_cond"], f["temp_cond"]))
+        return tuple(c + (fr - c) * blockage for c, fr in pairs)
+
+    # Chunks of rows: a year's points would be tens of MB of copies at once. [rows]
+    chunk = 1 << 18
+    cases = [
+        (running & ~heating, lambda rows: cooling_map(rows, temp_out[rows])),
+        # the reversed cycle, its outdoor coil melting frost
+        (running & defrost,
+         lambda rows: cooling_map(rows, np.full(rows.size, kernel.TEMP_DEFROST_COIL))),
+    ]  # fmt: skip
+    if maps is not None:
+        cases.append((running & heating & ~defrost, heating_maps))
+    for mask, temperatures in cases:
+        index = np.flatnonzero(mask)
+        for first in range(0, index.size, chunk):
+            rows = index[first : first + chunk]
+            temp_evap[rows], temp_cond[rows] = temperatures(rows)
     return temp_evap, temp_cond
 
 
