@@ -53,9 +53,10 @@ def short_weather():
 
 def test_the_shipped_map_has_every_register_the_docs_list():
     reg_map = load_map()
-    assert set(reg_map.holding) == {"enable", "speed_command", "heartbeat"}
+    assert set(reg_map.holding) == {"enable", "speed_command", "heartbeat", "mode"}
     assert {"clock", "temp_in", "rel_hum_in", "temp_out", "power_elec", "speed", "running",
-            "alarm", "command", "energy_elec"} == set(reg_map.input)  # fmt: skip
+            "alarm", "command", "energy_elec", "unit_mode",
+            "defrost"} == set(reg_map.input)  # fmt: skip
     assert len(reg_map.spans()) == 1  # one read gives one consistent snapshot
     docs = (Path(__file__).resolve().parents[2] / "docs" / "hardware.md").read_text(
         encoding="utf-8"
@@ -202,6 +203,27 @@ def test_the_actuator_rate_limit_bounds_the_applied_command(short_weather):
     steps = np.diff([0.0, *applied])
     assert steps.max() <= 0.002 * 10 + 1e-9  # 0.002 /s over the 10 s step
     assert applied[-1] == pytest.approx(0.9)  # reached after 450 s
+
+
+def test_the_mode_register_heats_and_the_unit_reports_its_mode_and_defrosts():
+    # A January morning (2-5 °C outdoors): mode = 1 with the remote command runs the unit
+    # heating; the input registers show the mode and, as frost builds, a defrost.
+    year = load_weather("tirana-year")
+    emu = Emulator(Plant(weather=year.select("01-20", 6.0)), hold=True, watchdog=0)
+    reg = load_map().holding
+    assert emu.write(reg["enable"].address, [1, *reg["speed_command"].encode(1.0)])
+    assert emu.write(reg["mode"].address, [1])
+    seen = []
+    for t in range(60, 6 * 3600, 60):
+        emu.run_until(float(t))
+        seen.append(emu.readings())
+    assert all(r["unit_mode"] == 1.0 for r in seen)
+    assert seen[-1]["temp_in"] > seen[0]["temp_in"]  # it heats
+    assert any(r["defrost"] == 1.0 for r in seen)  # and defrosts
+    assert emu.write(reg["mode"].address, [0])  # back to cooling
+    emu.run_until(float(6 * 3600 - 10))
+    assert emu.readings()["unit_mode"] == 0.0
+    assert not emu.write(reg["mode"].address, [2])  # outside 0..1: refused
 
 
 def test_a_write_out_of_range_is_refused_and_flagged(short_weather):

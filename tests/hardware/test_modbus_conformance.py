@@ -94,7 +94,7 @@ def test_function_3_reads_the_holding_registers(served):
     assert emu.write(0, [1, 4321, 7])
     response = client.send(struct.pack(">BHH", 3, 0, N_HOLD))
     assert response[:2] == bytes([3, 2 * N_HOLD])
-    assert list(struct.unpack(f">{N_HOLD}H", response[2:])) == [1, 4321, 7]
+    assert list(struct.unpack(f">{N_HOLD}H", response[2:])) == [1, 4321, 7, 0]  # mode: cool
     # One register past the map: illegal data address; 0 and 126 registers: illegal value.
     assert exception_of(client.send(struct.pack(">BHH", 3, 0, N_HOLD + 1)), 3) == 2
     assert exception_of(client.send(struct.pack(">BHH", 3, 0, 0)), 3) == 3
@@ -132,7 +132,7 @@ def test_function_16_writes_registers_all_or_nothing(served):
     pdu = struct.pack(">BHHB3H", 16, 0, 3, 6, 1, 9000, 3)
     assert client.send(pdu) == pdu[:5]
     assert emu.snapshot()["holding"] == pytest.approx(
-        {"enable": 1.0, "speed_command": 0.9, "heartbeat": 3.0}
+        {"enable": 1.0, "speed_command": 0.9, "heartbeat": 3.0, "mode": 0.0}
     )
     before = state(emu)
     # enable = 2 is out of range: neither the enable nor the good command is stored.
@@ -140,7 +140,7 @@ def test_function_16_writes_registers_all_or_nothing(served):
     # A byte count that is not twice the quantity, a quantity of 0: illegal data value.
     assert exception_of(client.send(struct.pack(">BHHB2H", 16, 0, 2, 3, 0, 0)), 16) == 3
     assert exception_of(client.send(struct.pack(">BHHB", 16, 0, 0, 0)), 16) == 3
-    assert exception_of(client.send(struct.pack(">BHHBH", 16, 3, 1, 2, 0)), 16) == 2
+    assert exception_of(client.send(struct.pack(">BHHBH", 16, N_HOLD, 1, 2, 0)), 16) == 2
     assert state(emu) == before
 
 

@@ -229,7 +229,10 @@ class Emulator:
             self._local_command = self._call_thermostat()
         self._was_remote = remote
         self._applied = wanted if remote else self._local_command
-        obs = self.loop.advance(dt, self._applied)
+        # The mode register while the remote command drives a reversible unit; the unit's own
+        # thermostat cools.
+        heat = remote and self._holding.get("mode", 0.0) >= 0.5 and self.plant.heat_pump.reversible
+        obs = self.loop.advance(dt, self._applied, override_mode="heat" if heat else "cool")
         self._energy_wh += obs["power_elec"] * dt / SECONDS_PER_HOUR
         self._history.append((self.plant.time, self._measure(obs)))
         keep = self.plant.time - self.faults.delay
@@ -271,6 +274,8 @@ class Emulator:
             "running": 1.0 if obs["running"] else 0.0,
             "command": float(obs.get("command", 0.0)),
             "energy_elec": math.floor(self._energy_wh),
+            "unit_mode": 1.0 if obs["mode"] == "heat" else 0.0,
+            "defrost": 1.0 if obs["defrost"] else 0.0,
         }
         for name, sigma in self.faults.noise.items():
             values[name] += sigma * float(self._rng.standard_normal())

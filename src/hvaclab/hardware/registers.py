@@ -52,6 +52,7 @@ HOLDING = {
     "enable": "1: the unit follows speed_command; 0: the unit's own thermostat [-]",
     "speed_command": "compressor command, 0 = off, command_min..1 running [-]",
     "heartbeat": "incremented by the runtime; the unit falls back when it stops changing [-]",
+    "mode": "the mode the command runs a reversible unit in: 0 cool, 1 heat [-]",
 }
 #: Input registers (read by the runtime) a map may name, and what each means.
 INPUT = {
@@ -65,6 +66,8 @@ INPUT = {
     "alarm": "the unit's alarm word (bits, see docs/hardware.md) [-]",
     "command": "command the unit applies (after its own limits) [-]",
     "energy_elec": "electrical energy meter, cumulative [Wh]",
+    "unit_mode": "the unit's mode now: 0 cool, 1 heat [-]",
+    "defrost": "1 while a reverse-cycle defrost runs [-]",
 }
 #: Inputs whose bad reading puts the runtime into its fail-safe by default (the controllers
 #: need them); a bad reading of any other input is logged as missing and an alarm.

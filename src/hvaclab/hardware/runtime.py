@@ -39,7 +39,7 @@ from typing import Any
 
 from hvaclab.comfort import ComfortBand
 from hvaclab.control import Controller, spec
-from hvaclab.control.base import command_min_of, is_feasible_command
+from hvaclab.control.base import command_min_of, controller_mode, is_feasible_command
 from hvaclab.design import Design, build, model_file_design
 from hvaclab.errors import ConfigError
 from hvaclab.hardware.chamber import Chamber
@@ -450,6 +450,8 @@ class Runtime:
             speed=speed if math.isfinite(speed) else 0.0,
             running=bool(running >= 0.5) if math.isfinite(running) else bool(speed > 0.0),
             command=command if math.isfinite(command) else 0.0,
+            mode="heat" if values.get("unit_mode", 0.0) >= 0.5 else "cool",
+            defrost=bool(values.get("defrost", 0.0) >= 0.5),
         )
 
     def _control(self, instant: float, values: dict[str, float]) -> None:
@@ -496,6 +498,9 @@ class Runtime:
         write = {"speed_command": command, **self._beat()}
         if "enable" in self.map.holding:
             write["enable"] = 1.0
+        mode = controller_mode(controller)
+        if "mode" in self.map.holding and mode is not None:  # a unit that heats and cools
+            write["mode"] = 1.0 if mode == "heat" else 0.0
         try:
             self.link.write(write)
         except UnitError as exc:
