@@ -13,6 +13,24 @@ import numpy as np
 from hvaclab.report.figures import new_axes
 
 
+def month_bars(monthly: dict) -> tuple[list, list, np.ndarray, float]:
+    """
+    A monthly bar chart's layout: one group of bars per month, one bar per controller.
+
+    Returns
+    -------
+    ids, months, offsets, width
+        The controllers, the months (the first table's index), each controller's bar
+        positions (one row per controller) and the bars' width.
+    """
+    ids = list(monthly)
+    months = list(next(iter(monthly.values())).index) if ids else []
+    width = 0.8 / max(len(ids), 1)
+    x = np.arange(len(months))
+    offsets = np.array([x + (i - (len(ids) - 1) / 2) * width for i in range(len(ids))])
+    return ids, months, offsets, width
+
+
 def plot_monthly_energy(monthly: dict, ax=None):
     """
     Electrical energy month by month, one bar per controller (a season benchmark).
@@ -29,14 +47,11 @@ def plot_monthly_energy(monthly: dict, ax=None):
     """
     axes = np.atleast_1d(ax) if ax is not None else new_axes(1, 1, (9, 3.8))
     a = axes[0]
-    ids = list(monthly)
-    months = list(next(iter(monthly.values())).index) if ids else []
-    width = 0.8 / max(len(ids), 1)
-    x = np.arange(len(months))
+    ids, months, offsets, width = month_bars(monthly)
     for i, cid in enumerate(ids):
         values = monthly[cid]["energy_elec"].reindex(months).to_numpy()
-        a.bar(x + (i - (len(ids) - 1) / 2) * width, values, width, label=cid)
-    a.set_xticks(x, months)
+        a.bar(offsets[i], values, width, label=cid)
+    a.set_xticks(np.arange(len(months)), months)
     a.set_ylabel("electrical energy [kWh]")
     a.set_title("energy by month", fontsize="medium")
     a.grid(axis="y", alpha=0.3)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hvaclab.report.figures import new_axes
+from hvaclab.report.season_figures import month_bars
 
 __all__ = ["plot_monthly_energy_by_mode"]
 
@@ -33,22 +34,21 @@ def plot_monthly_energy_by_mode(monthly: dict, ax=None):
     """
     axes = np.atleast_1d(ax) if ax is not None else new_axes(1, 1, (10, 4.2))
     a = axes[0]
-    ids = list(monthly)
-    months = list(next(iter(monthly.values())).index) if ids else []
-    width = 0.8 / max(len(ids), 1)
-    x = np.arange(len(months))
+    ids, months, offsets, width = month_bars(monthly)
     hatches = ("", "//", "\\\\", "xx", "..", "oo", "++", "--", "**")
     for i, cid in enumerate(ids):
         table = monthly[cid].reindex(months)
         heat = table["energy_elec_heat"].fillna(0.0).to_numpy()
         cool = table["energy_elec_cool"].fillna(0.0).to_numpy()
-        where = x + (i - (len(ids) - 1) / 2) * width
+        where = offsets[i]
         hatch = hatches[i % len(hatches)]
         a.bar(where, heat, width, color=MODE_COLOURS["heat"], alpha=0.75, hatch=hatch,
               edgecolor="white", linewidth=0.3, label=cid)  # fmt: skip
         a.bar(where, cool, width, bottom=heat, color=MODE_COLOURS["cool"], alpha=0.75,
               hatch=hatch, edgecolor="white", linewidth=0.3)  # fmt: skip
-    a.set_xticks(x, months, rotation=45 if len(months) > 8 else 0, fontsize="small")
+    a.set_xticks(
+        np.arange(len(months)), months, rotation=45 if len(months) > 8 else 0, fontsize="small"
+    )
     a.set_ylabel("electrical energy [kWh]")
     a.set_title("energy by month: heating (red) and cooling (blue)", fontsize="medium")
     a.grid(axis="y", alpha=0.3)

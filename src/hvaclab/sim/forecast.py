@@ -42,6 +42,7 @@ class ForecastProvider:
     def __init__(self, weather):
         self.weather = weather
         self._grids: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._counts: dict[float, int] = {}
 
     def reset(self, *, seed: int | None = None) -> None:
         """Start again (a noisy provider reseeds its errors)."""
@@ -49,8 +50,6 @@ class ForecastProvider:
     def _grid(self, step: float, horizon: int):
         """The truth on the grid k * step over the period plus a horizon, sampled once."""
         grid = self._grids.get(step)
-        if grid is not None and grid[0].size >= self._period_samples(step) + horizon + 1:
-            return grid
         needed = self._period_samples(step) + horizon + 1
         if grid is None or grid[0].size < needed:
             times = np.clip(step * np.arange(needed), 0.0, self.weather.duration)
@@ -60,10 +59,9 @@ class ForecastProvider:
 
     def _period_samples(self, step: float) -> int:
         """Samples of ``step`` over the period (cached: asked at every controller call)."""
-        counts = self.__dict__.setdefault("_counts", {})
-        count = counts.get(step)
+        count = self._counts.get(step)
         if count is None:
-            count = counts[step] = int(np.ceil(self.weather.duration / step))
+            count = self._counts[step] = int(np.ceil(self.weather.duration / step))
         return count
 
     def _truth(self, time: float, step: float, horizon: int):
