@@ -41,6 +41,22 @@ def test_the_months_add_up_to_the_season(month_crossing_run):
     assert (table["power_elec_peak_15min"] <= whole.power_elec_peak_15min + 1e-12).all()
 
 
+@pytest.mark.parametrize("tz", ["Etc/GMT+6", "America/Chicago", "Europe/Tirane"])
+def test_month_slices_are_the_calendar_months_of_local_time(tz):
+    # Against the mask of each step's local month (what monthly() used to copy), across a
+    # year's boundary and, in the named zones, both daylight-saving changes.
+    start = pd.Timestamp("2023-01-01 00:10", tz=tz)
+    index = pd.Index(np.arange(0.0, 400 * 86400.0, 10.0)[5:])
+    when = start + pd.to_timedelta(index.to_numpy(), unit="s")
+    key = when.year.to_numpy() * 100 + when.month.to_numpy()
+    expected = {}
+    for month in pd.unique(key):
+        rows = np.flatnonzero(key == month)
+        expected[f"{month // 100:04d}-{month % 100:02d}"] = (int(rows[0]), int(rows[-1]) + 1)
+    assert season.month_slices(index, start) == expected
+    assert list(season.month_slices(index, start)) == list(expected)  # in order
+
+
 @pytest.mark.parametrize("step", [60.0, 70.0, 600.0])
 def test_resampling_keeps_every_energy(month_crossing_run, step):
     ts, dt = month_crossing_run.timeseries, month_crossing_run.dt

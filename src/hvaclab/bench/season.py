@@ -145,6 +145,40 @@ def _local_times(index: pd.Index, start: pd.Timestamp) -> pd.DatetimeIndex:
     return pd.DatetimeIndex(start + pd.to_timedelta(index.to_numpy(), unit="s"))
 
 
+def month_slices(index: pd.Index, start: pd.Timestamp) -> dict[str, tuple[int, int]]:
+    """
+    The rows of each calendar month (the weather's local time) in a sorted time index.
+
+    Parameters
+    ----------
+    index : pandas.Index
+        Seconds from ``start``, increasing.
+    start : pandas.Timestamp
+        The index's zero (tz-aware, the weather's local time).
+
+    Returns
+    -------
+    dict
+        ``YYYY-MM`` to the month's first row and the row after its last, in order; months
+        without a row are left out.
+    """
+    seconds = index.to_numpy(dtype=float)
+    if len(seconds) == 0:
+        return {}
+    first = start + pd.Timedelta(seconds=float(seconds[0]))
+    last = start + pd.Timedelta(seconds=float(seconds[-1]))
+    month = first.replace(day=1, hour=0, minute=0, second=0, microsecond=0, nanosecond=0)
+    out = {}
+    while month <= last:
+        following = month + pd.DateOffset(months=1)
+        bounds = [(t - start).total_seconds() for t in (month, following)]
+        lo, hi = np.searchsorted(seconds, bounds, side="left")
+        if hi > lo:
+            out[f"{month.year:04d}-{month.month:02d}"] = (int(lo), int(hi))
+        month = following
+    return out
+
+
 def monthly(
     timeseries: pd.DataFrame, dt: float, start: pd.Timestamp, band: ComfortBand
 ) -> pd.DataFrame:
@@ -171,12 +205,9 @@ def monthly(
         ``cop_heat`` and ``cop_cool`` each mode's (NaN without it); discomfort is integrated
         within each month (the trapezoid stops at the month's last sample).
     """
-    when = _local_times(timeseries.index, start)
-    month = when.year.to_numpy() * 100 + when.month.to_numpy()  # integers: a season is 1e6 rows
     rows = {}
-    for key in pd.unique(month):
-        label = f"{key // 100:04d}-{key % 100:02d}"
-        part = timeseries[month == key]
+    for label, (first, stop) in month_slices(timeseries.index, start).items():
+        part = timeseries.iloc[first:stop]  # a view: a mask would copy a month of 40 columns
         k = kpis(part, dt, band)
         days = len(part) * dt / SECONDS_PER_DAY
         rows[label] = {

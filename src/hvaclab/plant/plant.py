@@ -306,6 +306,10 @@ class Plant:
             self._migrated = -hp.migration_loss * math.expm1(-init.off_time / hp.tau_migration)
         self._water = float(init.coil_water)
         n = self.n_steps
+        # The last run's log let go first: a year's is 557 MB, and a result that still needs it
+        # holds its own reference (its columns are views of it).
+        for name in ("_log_array", "_log"):
+            self.__dict__.pop(name, None)
         self._log_array = np.zeros((len(packing.LOG_NAMES), n))
         self._log = dict(zip(packing.LOG_NAMES, self._log_array, strict=True))
         power = init.power_elec

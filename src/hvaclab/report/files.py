@@ -388,10 +388,21 @@ def run_jobs(
     plot = functools.partial(fig.plot_plant_run, test.plant, band=band, title=cid)
     return {
         staging / f"run-{cid}.png": functools.partial(_save_plot, plot),
+        # The run, not its joined frame: pickled with the figure's job (one pickle holds the
+        # plant series once), the join made where the file is written.
         staging / "timeseries" / f"{cid}.{timeseries_format}": functools.partial(
-            writer, frame=test.timeseries
+            _write_series, writer, test
         ),
     }
+
+
+def _write_series(writer: Callable[..., Any], run, path: Path) -> None:
+    writer(path, frame=run.timeseries)
+
+
+def _write_each(jobs: dict[Path, Callable[[Path], Any]]) -> None:
+    for path, job in jobs.items():
+        job(path)
 
 
 def start_figure_worker() -> None:
@@ -456,7 +467,11 @@ class EarlyFiles:
     def run(self, cid: str, run) -> None:
         """A controller's run, warm-up included, as :class:`BenchmarkResult` keeps it."""
         test = run.since(self.warmup_hours * SECONDS_PER_HOUR)
-        self._submit(run_jobs(self.staging, cid, test, self.band, self.timeseries_format))
+        jobs = run_jobs(self.staging, cid, test, self.band, self.timeseries_format)
+        # One job for both files: pickled at submission, a queued job holds its data; a year's
+        # run is tens of MB, once and not once per file.
+        self.pool.submit(_write_each, jobs)
+        self.paths.update(jobs)
 
 
 def _season_jobs(result: BenchmarkResult, tests: dict, staging: Path) -> dict[Path, Callable]:
