@@ -16,6 +16,8 @@ from hvaclab.bench.kpis import kpis  # noqa: E402
 from hvaclab.control import ComfortBand  # noqa: E402
 from hvaclab.errors import CommandError, ConfigError  # noqa: E402
 from hvaclab.interfaces.gym import ENV_ID, ResidentialCoolingEnv  # noqa: E402
+from hvaclab.plant.plant import Plant  # noqa: E402
+from hvaclab.plant.state import PlantState  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -45,10 +47,10 @@ def test_spaces_and_observation_layout(env):
     # indoor, outdoor, sin and cos of the time of day, 6 hourly forecast points.
     assert obs.shape == (4 + 6,) and obs.dtype == np.float32
     assert obs[0] == pytest.approx(26.5, abs=1e-5)  # float32 rounding
-    assert obs[1] == pytest.approx(env.plant.observe()["temp_out"], abs=1e-5)
+    assert obs[1] == pytest.approx(Plant(weather=env.weather).observe()["temp_out"], abs=1e-5)
     # The bundled weather starts at local midnight: sin 0, cos 1.
     assert obs[2] == pytest.approx(0.0, abs=1e-7) and obs[3] == pytest.approx(1.0, abs=1e-7)
-    truth = env.plant.weather.sample(np.arange(1, 7) * 3600.0)["temp_out"]
+    truth = env.weather.sample(np.arange(1, 7) * 3600.0)["temp_out"]
     np.testing.assert_allclose(obs[4:], truth, atol=1e-5)  # a perfect forecast (float32)
     assert info["time"] == 0.0
 
@@ -62,22 +64,30 @@ def test_seeding_reproduces_and_varies_the_initial_state(env):
     assert 25.0 <= first[0] <= 28.0  # drawn from temp_in_init = (25, 28)
 
 
+def _thermostat(temp: float) -> float:
+    return 0.8 if temp > 26.5 else 0.0
+
+
 def test_episode_return_equals_the_kpis_of_the_run():
     # A thermostat policy over the whole 48 h: the rewards must add up to the run's cost by the
-    # benchmark's KPI definitions.
+    # benchmark's KPI definitions, on a plant driven alone with the same commands.
     band = ComfortBand(24.0, 26.0)
     env = ResidentialCoolingEnv(price=0.3, comfort_weight=2.0, band=band)
     obs, _ = env.reset(options={"temp_in": 27.5})
-    total, steps, truncated = 0.0, 0, False
+    total, steps, truncated, commands = 0.0, 0, False, []
     while not truncated:
-        action = np.array([0.8 if obs[0] > 26.5 else 0.0], dtype=np.float32)
+        commands.append(_thermostat(float(obs[0])))
+        action = np.array([commands[-1]], dtype=np.float32)
         obs, reward, terminated, truncated, _ = env.step(action)
         assert terminated is False
         total += reward
         steps += 1
     assert steps == 288  # 48 h of 600 s steps
-    ts = env.plant.result().timeseries
-    k = kpis(ts, env.plant.dt, band)
+    plant = Plant(weather=env.weather, initial=PlantState(temp_in=27.5, temp_mass=27.5))
+    for u in commands:
+        plant.advance(float(np.float32(u)), 600.0)
+    ts = plant.result().timeseries
+    k = kpis(ts, plant.dt, band)
     assert k.discomfort > 1.0 and k.energy_elec > 5.0  # both terms matter
     # The KPI's trapezoid stops at the last step start; the rewards also cover the last 10 s
     # up to the final state. Add that interval, then the two agree to rounding.
@@ -85,10 +95,11 @@ def test_episode_return_equals_the_kpis_of_the_run():
     def outside(temp):
         return max(temp - band.upper, 0.0) + max(band.lower - temp, 0.0)
 
-    last = 0.5 * (outside(ts["temp_in"].iloc[-1]) + outside(env.plant.observe()["temp_in"]))
-    discomfort = k.discomfort + last * env.plant.dt / 3600.0
+    last = 0.5 * (outside(ts["temp_in"].iloc[-1]) + outside(plant.observe()["temp_in"]))
+    discomfort = k.discomfort + last * plant.dt / 3600.0
     expected = -(0.3 * k.energy_elec + 2.0 * discomfort)
     assert total == pytest.approx(expected, rel=1e-9)  # sums of the same terms, reordered
+    assert env.plant_state().temp_in == pytest.approx(plant.state().temp_in, abs=1e-9)
     with pytest.raises(ConfigError, match="episode has ended"):
         env.step(np.array([0.5], dtype=np.float32))
 
@@ -96,10 +107,10 @@ def test_episode_return_equals_the_kpis_of_the_run():
 def test_action_semantics_off_minimum_and_clipping(env):
     env.reset(options={"temp_in": 27.0})
     _, _, _, _, info = env.step(np.array([0.1]))  # below 0.115: off
-    assert info["command"] == pytest.approx(0.1) and env.plant.observe()["running"] is False
+    assert info["command"] == pytest.approx(0.1) and env.plant_state().speed_rps == 0.0
     env.reset(options={"temp_in": 27.0})
     env.step(np.array([0.2]))  # 0.115..0.23: minimum speed (0.23 in command units)
-    assert env.plant.observe()["speed"] == pytest.approx(0.23, abs=1e-9)
+    assert env.plant_state().speed_rps == pytest.approx(30.0, abs=1e-9)  # command 0.23
     _, _, _, _, info = env.step(np.array([1.7]))  # clipped to 1
     assert info["command"] == 1.0
     assert info["energy_elec"] > 0.0 and info["cost"] == pytest.approx(0.25 * info["energy_elec"])

@@ -42,4 +42,4 @@ def test_a_heating_only_env_heats_with_its_usual_action(april):
     first = env.step(np.array([1.0], dtype=np.float32))[4]["temp_in"]
     for _ in range(5):
         info = env.step(np.array([1.0], dtype=np.float32))[4]
-    assert info["temp_in"] > first + 1.0 and env.plant.mode == "heat"
+    assert info["temp_in"] > first + 1.0 and env.plant_state().mode == "heat"

@@ -239,19 +239,28 @@ def test_the_service_the_gym_env_and_run_closed_loop_give_the_same_trajectory(sh
     env.reset(options={"temp_in": plant.initial.temp_in})
     controller = _forecast_reader_600(plant)
     controller.reset(seed=0)
-    loop = env.loop
     forecasts = PerfectForecast(plant.weather)
+    infos = []
     for u in overrides:
-        fc = forecasts(loop.time, controller.sample_time, controller.horizon)
-        command = controller.step(loop.observation, fc)
+        observation = env.plant_observation()
+        fc = forecasts(env.time, controller.sample_time, controller.horizon)
+        command = controller.step(observation, fc)
         action = np.array([command if u is None else u], dtype=np.float64)
-        env.step(action)
-    gym = env.plant.result().timeseries
+        infos.append(env.step(action)[4])
 
+    per = round(step / plant.dt)
     for name in ("temp_in", "temp_mass", "power_elec", "command", "speed"):
         a = reference[name].to_numpy()
         np.testing.assert_allclose(service[name].to_numpy(), a, rtol=0, atol=1e-9, err_msg=name)
-        np.testing.assert_allclose(gym[name].to_numpy(), a, rtol=0, atol=1e-9, err_msg=name)
+    # The Gym env reports each control step: the state at its end, its mean power, the command.
+    ends = reference["temp_in"].to_numpy()[per::per]
+    gym_temp = np.array([info["temp_in"] for info in infos])
+    np.testing.assert_allclose(gym_temp[:-1], ends, rtol=0, atol=1e-9)
+    mean_power = reference["power_elec"].to_numpy().reshape(n, -1).mean(axis=1)
+    gym_power = np.array([info["power_elec"] for info in infos])
+    np.testing.assert_allclose(gym_power, mean_power, rtol=1e-12, atol=1e-9)
+    commands = reference["command"].to_numpy()[::per]
+    np.testing.assert_allclose([info["command"] for info in infos], commands, rtol=0, atol=1e-9)
     # The overrides acted: the command is the override over every overridden period.
     per_period = reference["command"].to_numpy().reshape(n, -1)
     for k, u in enumerate(overrides):
