@@ -265,3 +265,36 @@ def test_bad_actions_and_resets_of_the_vector_env():
         vec.reset(options={"start": 47 * 3600.0})
     with pytest.raises(ConfigError, match="seeds"):
         vec.reset(seed=[1, 2, 3])
+
+
+def _policy(obs):
+    # A thermostat that reads the forecast: the agent's inputs all matter.
+    return np.clip(0.4 * (obs[0] - 25.5) + 0.02 * (obs[8] - 30.0) + 0.1 * obs[2], 0.0, 1.0)
+
+
+def test_an_agent_runs_as_a_controller_with_the_environments_observation():
+    from hvaclab.interfaces.gym.agent import AgentController
+    from hvaclab.plant.plant import Plant
+    from hvaclab.sim.closed_loop import run_closed_loop
+
+    env = ResidentialCoolingEnv(control_step=600.0)
+    obs, _ = env.reset(options={"temp_in": 27.0})
+    commands = []
+    for _ in range(200):
+        action = _policy(obs)
+        obs, _, _, _, info = env.step(np.array([action]))
+        commands.append(info["command"])
+    seen = []
+
+    def recording(o):
+        seen.append(o)
+        return _policy(o)
+
+    agent = AgentController(recording, env.settings, tod_start=0.0)
+    plant = Plant(weather=env.weather, initial=PlantState(temp_in=27.0, temp_mass=27.0))
+    run = run_closed_loop(agent, plant)
+    log = run.controller_log["command"].to_numpy()
+    np.testing.assert_allclose(log[:200], commands, rtol=0, atol=1e-9)
+    env.reset(options={"temp_in": 27.0})
+    np.testing.assert_array_equal(seen[0], env.reset(options={"temp_in": 27.0})[0])
+    assert run.controller_log["agent_command"].iloc[3] == log[3]
