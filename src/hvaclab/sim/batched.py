@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from hvaclab._compat import njit
+from hvaclab.errors import ConfigError
 from hvaclab.plant import kernel
 from hvaclab.plant.heat_pump import _OFF_FRACTION_OF_MIN, HeatPumpParams, _speed_per_command
 from hvaclab.plant.plant import Plant, mode_code
@@ -141,8 +142,9 @@ class Boundary:
     """
     What the plants of a batch share: one weather period, its houses, one unit's maps.
 
-    Built from one plant per house (:meth:`from_plants`); the plants of a batch differ in their
-    house (an index into ``forced``), their unit's constants outside the maps and their state.
+    Built from one plant per house (:meth:`from_plant`, :meth:`add_house`); the plants of a
+    batch differ in their house (an index into ``forced``), their unit's constants outside the
+    maps and their state.
     """
 
     dt: float
@@ -166,42 +168,46 @@ class Boundary:
     """Per house, the kernel's parameter vector with the plants' unit (the base unit)."""
 
     @classmethod
-    def from_plants(cls, plants: list[Plant], *, heating: bool) -> Boundary:
+    def from_plant(cls, plant: Plant, *, heating: bool) -> Boundary:
         """
-        The boundary of plants over one weather period (one plant per house, one unit).
+        The boundary of a plant's weather period, its house the first of the batch.
 
         Parameters
         ----------
-        plants : list of Plant
-            Same weather, step and unit; one house each.
+        plant : Plant
+            The weather, the step, the unit and a house (:meth:`add_house` adds others).
         heating : bool
             Build the heating maps (a batch whose plants may heat).
         """
-        first = plants[0]
         if heating:
-            first._ensure_heating()
-        inputs = first._kernel_inputs  # (par, forced_a, forced_m, out, hum, rel, *maps)
-        forced = np.ascontiguousarray(
-            np.stack([np.stack(p._kernel_inputs[1:3]) for p in plants]), dtype=float
-        )
-        weather = first.weather
-        n = first.n_steps
-        times = np.minimum(np.arange(n + 1) * first.dt, weather.duration)
+            plant._ensure_heating()
+        inputs = plant._kernel_inputs  # (par, forced_a, forced_m, out, hum, rel, *maps)
+        weather = plant.weather
+        n = plant.n_steps
+        times = np.minimum(np.arange(n + 1) * plant.dt, weather.duration)
         truth = np.append(
             weather.sample(times)["temp_out"],
             weather.sample(np.array([weather.duration]))["temp_out"],
         )
         start = weather.start
         return cls(
-            dt=first.dt,
+            dt=plant.dt,
             n_steps=n,
-            forced=forced,
+            forced=np.ascontiguousarray(np.stack(inputs[1:3])[None], dtype=float),
             weather=(inputs[3], inputs[4], inputs[5]),
             maps=tuple(inputs[6:]),
             truth=np.ascontiguousarray(truth, dtype=float),
             tod_start=start.hour * SECONDS_PER_HOUR + start.minute * 60.0 + start.second,
-            params=[np.array(p._kernel_inputs[0]) for p in plants],
+            params=[np.array(inputs[0])],
         )
+
+    def add_house(self, plant: Plant) -> None:
+        """Another house under the same weather, step and unit (its plant)."""
+        if plant.n_steps != self.n_steps or plant.dt != self.dt:
+            raise ConfigError("a batch's houses share one weather period and plant step")
+        forced = np.stack(plant._kernel_inputs[1:3])[None]
+        self.forced = np.ascontiguousarray(np.concatenate([self.forced, forced]), dtype=float)
+        self.params.append(np.array(plant._kernel_inputs[0]))
 
 
 @njit(cache=True, nogil=True)

@@ -102,13 +102,17 @@ class Settings:
         if not kernel.AVAILABLE:
             raise ConfigError("the Gym environments need numba, which is not installed")
         houses = self.randomization.house_pool(scenario.house, seed=scenario.seed)
-        plants = [Plant(h, scenario.heat_pump, scenario.plant_weather, dt=scenario.dt)
-                  for h in houses]  # fmt: skip
-        self.weather = plants[0].weather  # the period's: warm-up (if any), then the scenario's
         self.heat_pump = scenario.heat_pump
-        self.boundary = batched.Boundary.from_plants(plants, heating=scenario.heats)
-        self.networks = [(p.house, p.network, p._ad, p._bd) for p in plants]
-        del plants
+        self.networks = []
+        for j, h in enumerate(houses):  # one plant at a time: a year's costs 0.5 GB to build
+            plant = Plant(h, scenario.heat_pump, scenario.plant_weather, dt=scenario.dt)
+            if j == 0:
+                self.boundary = batched.Boundary.from_plant(plant, heating=scenario.heats)
+                self.weather = plant.weather  # the period's: warm-up (if any), the scenario's
+            else:
+                self.boundary.add_house(plant)
+            self.networks.append((plant.house, plant.network, plant._ad, plant._bd))
+            del plant
         dt = self.boundary.dt
         self.dt = dt
         control_step = non_negative("control_step", control_step)
