@@ -72,6 +72,9 @@ autosummary_imported_members = False
 # a module; a class's documentation lists its members.
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_member_order = "bysource"
+# The [rl] extra is not installed where the site is built: its adapter's page is generated with
+# Stable-Baselines3 mocked (hvaclab.interfaces.gym.sb3 subclasses its VecEnv).
+autodoc_mock_imports = ["stable_baselines3"]
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types, and the units
 add_module_names = False
 
