@@ -14,6 +14,11 @@ unit accepts), the planned battery power is sent as it is.
 
 The thermal model is the identified one of ``mpc-economic`` (EMHASS's own is first order), its
 state kept by the same Kalman filter, updated at the model's step with the commands applied.
+
+Heating (``mode="heat"``, on the heating season's models), the PI heats and the planned
+temperature is its set-point between the band's lower limit plus the hysteresis (the PI's
+normal set-point) and the upper limit less it; cooling, between the upper limit less the
+hysteresis (its normal one) and the lower limit plus it.
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ from scipy.optimize import linprog
 
 from hvaclab.comfort import default_band
 from hvaclab.control.base import ComfortBand, Controller
-from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI
+from hvaclab.control.classical import DEFAULT_KP, DEFAULT_TI, PI, check_mode
 from hvaclab.control.economic import EconomicModels, EconomicMPC, EconomicSettings
 from hvaclab.errors import ConfigError
 from hvaclab.home.forecast import HomeForecast, home_of
@@ -67,6 +72,8 @@ class DayAheadLP(Controller):
         The unit's smallest running command (default: the model's).
     objective : Objective, optional
         What it minimises (the run's; default the unit's energy).
+    mode : {"cool", "heat"}, default "cool"
+        The unit's mode (its models are that mode's): the PI cools or heats.
     """
 
     id = "lp-dayahead"
@@ -86,7 +93,9 @@ class DayAheadLP(Controller):
         band: ComfortBand | None = None,
         command_min: float | None = None,
         objective: Objective | None = None,
+        mode: str = "cool",
     ):
+        self.action = check_mode(mode)
         if not isinstance(models, EconomicModels):
             raise ConfigError(
                 "lp-dayahead needs the EconomicModels designed on its plant "
@@ -118,7 +127,7 @@ class DayAheadLP(Controller):
         self.command_min = self.planner.settings.command_min
         self.objective = settings.objective
         self.inner = PI(None, hysteresis, kp, ti, self.sample_time, self.command_min,
-                        band=self.band)  # fmt: skip
+                        band=self.band, mode=self.action)  # fmt: skip
         self._normal = self.inner.setpoint
         self._steps = steps
         self.reset()
@@ -225,8 +234,7 @@ class DayAheadLP(Controller):
         self._calls += 1
         k = min(int((time - self._plan_start + 1e-6) // plan_step), self._steps - 1)
         planned = float(self._temps[k]) if math.isfinite(self._plan_start) else self._normal
-        low = self.band.lower + self.inner.hysteresis
-        self.inner.setpoint = min(max(planned, low), self._normal)
+        self.inner.setpoint = self._setpoint(planned)
         if self._battery is not None:
             self._battery = float(self._battery_plan[k])
         next_time = time + self.sample_time
@@ -235,6 +243,16 @@ class DayAheadLP(Controller):
             and next_time - self._plan_start >= self.replan_hours * SECONDS_PER_HOUR - 1e-6
         )
         return self.inner.step(observation, forecast)
+
+    def _setpoint(self, planned: float) -> float:
+        """The planned temperature as the PI's set-point [°C].
+
+        Between its normal set-point and the band's other limit less the hysteresis.
+        """
+        h = self.inner.hysteresis
+        if self.action == "cool":
+            return min(max(planned, self.band.lower + h), self._normal)
+        return max(min(planned, self.band.upper - h), self._normal)
 
     def battery_setpoint(self) -> float | None:
         """The planned battery power of this plan step [W] (None without a planned battery)."""

@@ -134,7 +134,7 @@ PRECOOL_SETTINGS = (
 )  # fmt: skip
 DAYAHEAD_SETTINGS = (
     "plan_hours", "replan_hours", "sample_time", "hysteresis", "kp", "ti", "margin",
-    "discomfort_price", "band", "command_min", "objective",
+    "discomfort_price", "band", "command_min", "objective", "mode",
 )  # fmt: skip
 STOCHASTIC_SETTINGS = (
     *(f.name for f in dataclasses.fields(EconomicSettings)),

@@ -64,11 +64,31 @@ class YearRound(Controller):
         self.track_inactive = bool(track_inactive)
         self.id = ids.pop() if len(ids) == 1 else "+".join(sorted(ids))
         self.sample_time = periods.pop()
-        self.horizon = max(c.horizon for c in controllers.values())
         #: The cooling controller, else the heating one (what provenance and the smallest
         #: command are read from, as of a wrapper's ``inner``).
         self.inner = self.controllers.get("cool", self.controllers.get("heat"))
         self.reset()
+
+    @property
+    def horizon(self) -> int:  # type: ignore[override]
+        """Forecast steps wanted at the next call: the most any mode's controller wants.
+
+        A day-ahead planner's changes from call to call.
+        """
+        return max(c.horizon for c in self.controllers.values())
+
+    @property
+    def reads_home(self) -> bool:
+        """Whether a mode's controller reads the home (then all get the home's forecast)."""
+        return any(getattr(c, "reads_home", False) for c in self.controllers.values())
+
+    def battery_setpoint(self) -> float | None:
+        """The battery power the active mode's controller asks for [W].
+
+        None: the home's self-consumption rule.
+        """
+        ask = getattr(self.controllers.get(self.mode()), "battery_setpoint", None)
+        return ask() if callable(ask) else None
 
     @property
     def command_min(self) -> float | None:
