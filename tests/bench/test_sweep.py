@@ -24,7 +24,7 @@ from hvaclab.bench.examples import example_campaign
 from hvaclab.bench.store import ResultStore
 from hvaclab.bench.sweep import REPRODUCIBLE_KPIS, run_sweep
 from hvaclab.cli.sweep import sweep_command
-from hvaclab.errors import ConfigError, WeatherError
+from hvaclab.errors import ConfigError, InputFileError, WeatherError
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.weather.synthetic import CLIMATES, synthetic_profile
 
@@ -552,3 +552,56 @@ def test_the_savings_table_applies_the_end_state_correction():
     assert table["saving_pct"].iloc[0] == pytest.approx(10.0)
     # 2 kWh thermal stored beyond the reference's, at COP 4: +0.5 kWh -> 36.5 against 40.
     assert table["saving_corrected_pct"].iloc[0] == pytest.approx(100 * (1 - 36.5 / 40.0))
+
+
+def test_a_tariff_axis_sweeps_homes_and_tabulates_their_bills(tmp_path):
+    # The tariff, pv and battery axes: the home around the unit, its KPIs in the store and a
+    # cost table beside PI + hysteresis's; cases without a home keep their ids (and a tariff
+    # file is read when the campaign is, its path made absolute).
+    from hvaclab.bench.home_table import home_table
+    from hvaclab.report.sweep import report
+
+    (tmp_path / "flat.toml").write_text('name = "flat"\ndefault = 0.2\n', encoding="utf-8")
+    campaign = _campaign(
+        f"""
+        [axes]
+        weather = [{SHORT}]
+        controllers = ["pi-hysteresis", "tou-precool"]
+        tariff = ["ontario-ulo", "flat.toml"]
+        pv = ["none", "3"]
+        battery = ["none"]
+        """,
+        tmp_path,
+    )
+    assert len(campaign.cases) == 8
+    flat = next(c for c in campaign.cases if c.tariff.endswith("flat.toml"))
+    assert flat.tariff == str(tmp_path / "flat.toml") and flat.tariff_label == "flat"
+    assert flat.settings()["home"] == {"tariff": flat.tariff, "pv": "", "battery": ""}
+    bare = _campaign('[[cases]]\ncontroller = "pi-hysteresis"\n').cases[0]
+    assert bare.id == "154217d62b923ccd" and "home" not in bare.settings()
+    out = tmp_path / "out"
+    summary = run_sweep(campaign, out, serial=True)
+    assert (summary.done, summary.failed) == (8, 0)
+    with ResultStore(out, writer=False) as store:
+        frame = store.frame("done")
+    assert set(frame["tariff"]) == {"ontario-ulo", "flat"} and set(frame["pv"]) == {"", "3"}
+    assert frame["cost"].notna().all() and (frame["energy_pv"][frame["pv"] == "3"] > 0).all()
+    table = home_table(frame)
+    assert len(table) == 8 and (table["n"] == 1).all()
+    ref = table.xs("pi-hysteresis", level="controller")["saving_pct"]
+    assert (ref == 0.0).all()
+    # A flat price and no PV: the pre-cooling rule has nothing to shift, it is the PI.
+    flat_bare = table.xs(("flat", ""), level=("tariff", "pv"))["cost"]
+    assert flat_bare.nunique() == 1
+    assert "home.csv" in report(out)["written"]
+
+
+def test_bad_home_axes_are_config_errors_naming_them(tmp_path):
+    with pytest.raises(ConfigError, match="unknown tariff 'nope'"):
+        _campaign('[axes]\ntariff = ["nope"]\n')
+    with pytest.raises(ConfigError, match=r"\[axes\] battery: battery capacity"):
+        _campaign('[axes]\nbattery = ["-5"]\n')
+    with pytest.raises(ConfigError, match="modes 'both'"):
+        _campaign('[campaign]\nmodes = "both"\n[axes]\nseeds = [0]\n')
+    with pytest.raises(InputFileError):
+        _campaign('[axes]\ntariff = ["missing.toml"]\n', tmp_path)

@@ -2,9 +2,9 @@
 Sweep campaigns: the TOML file and its expansion into cases (:class:`~hvaclab.bench.cases.Case`).
 
 A campaign is a list of cases. Each case is one closed-loop run: a weather period, a house, a
-unit (the base unit scaled by ``unit_scale``), a controller, a forecast error and a seed. The
-file gives them as axes expanded to their product (``[axes]``), as explicit cases
-(``[[cases]]``), or both::
+unit (the base unit scaled by ``unit_scale``), a controller, a forecast error, a seed and,
+optionally, the home around the unit (a tariff, PV, a battery). The file gives them as axes
+expanded to their product (``[axes]``), as explicit cases (``[[cases]]``), or both::
 
     [campaign]
     name = "climates"          # label stored with every result (default: the file's stem)
@@ -12,6 +12,7 @@ file gives them as axes expanded to their product (``[axes]``), as explicit case
     timeseries = false         # also keep each run's time series (Parquet)
     batch_size = 0             # cases per Dask task; 0 chooses one
     warmup = 24.0              # [h] before each period, same controller, outside the KPIs
+    modes = "cool"             # the unit's modes: "cool" or "heat" (a heating season)
 
     [axes]                     # every key optional; the defaults are shown
     weather = ["tirana-2023-07"]          # names, files, or {file = "x.epw", start = "07-15"}
@@ -20,6 +21,10 @@ file gives them as axes expanded to their product (``[axes]``), as explicit case
     controllers = [...]                   # default: every registered one (as benchmark)
     forecast_rmse = [0.0]                 # [K]; 0 is the perfect forecast
     seeds = [0]
+    tariff = ["none"]                     # as --tariff: a preset, constant:P, dayahead:F.csv,
+                                          # F.toml (relative to the campaign file); none: no home
+    pv = ["none"]                         # as --pv: KWP[:TILT[:AZIMUTH]]; none: no PV
+    battery = ["none"]                    # as --battery: KWH[:KW]; none: no battery
 
     [[cases]]                  # explicit cases: the same keys, singular, one value each
     weather = "hot-dry"
@@ -53,6 +58,9 @@ from hvaclab.comfort import comfort_from_table
 from hvaclab.control import registered
 from hvaclab.control.registry import check_settings
 from hvaclab.errors import ConfigError
+from hvaclab.home.battery import parse_battery
+from hvaclab.home.pv import parse_pv
+from hvaclab.home.tariff import parse_tariff
 from hvaclab.io import read_toml, settings_hash
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HOUSE_PRESETS, HouseParams
@@ -64,7 +72,7 @@ from hvaclab.weather.synthetic import synthetic_names
 #: Sections of a campaign file.
 SECTIONS = ("campaign", "axes", "cases", "houses", "heat_pump", "comfort", "controllers")
 #: Keys of [campaign].
-CAMPAIGN_KEYS = ("name", "dt", "timeseries", "batch_size", "warmup")
+CAMPAIGN_KEYS = ("name", "dt", "timeseries", "batch_size", "warmup", "modes")
 #: Keys of [axes], and the matching key of an explicit case.
 AXES = {
     "weather": "weather",
@@ -73,7 +81,12 @@ AXES = {
     "controllers": "controller",
     "forecast_rmse": "forecast_rmse",
     "seeds": "seed",
+    "tariff": "tariff",
+    "pv": "pv",
+    "battery": "battery",
 }
+#: The spelling of "no home part" on the tariff, pv and battery axes.
+NONE = "none"
 #: Keys of a weather table.
 WEATHER_KEYS = ("name", "file", "start", "hours")
 #: Accepted range of ``unit_scale``. [-]
@@ -172,6 +185,10 @@ class _Parser:
             self.warmup = check_warmup(head.get("warmup", 24.0), self.dt)
         except ConfigError as exc:
             raise ConfigError(f"{where} [campaign] warmup: {exc}") from None
+        modes = head.get("modes", "cool")
+        if modes not in ("cool", "heat"):
+            raise ConfigError(f"{where} [campaign] modes {modes!r}: expected 'cool' or 'heat'")
+        self.modes = (modes,)
         self.batch_size = head.get("batch_size", 0)
         if (
             isinstance(self.batch_size, bool)
@@ -281,6 +298,54 @@ class _Parser:
             raise ConfigError(f"{where}: seed {value!r} must be a whole number >= 0")
         return value
 
+    def tariff(self, value, where: str) -> str:
+        """A tariff's spelling, files as absolute paths (read once here: bad files fail now)."""
+        text = self._spelling(value, "tariff", where)
+        if not text:
+            return text
+        kind, _, rest = text.partition(":")
+        if kind == "dayahead" and rest:
+            text = f"dayahead:{self._absolute(rest)}"
+        elif text.endswith(".toml"):
+            text = self._absolute(text)
+        try:
+            parse_tariff(text)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        return text
+
+    def pv(self, value, where: str) -> str:
+        text = self._spelling(value, "pv", where)
+        if text:
+            try:
+                parse_pv(text)
+            except ConfigError as exc:
+                raise ConfigError(f"{where}: {exc}") from None
+        return text
+
+    def battery(self, value, where: str) -> str:
+        text = self._spelling(value, "battery", where)
+        if text:
+            try:
+                parse_battery(text)
+            except ConfigError as exc:
+                raise ConfigError(f"{where}: {exc}") from None
+        return text
+
+    @staticmethod
+    def _spelling(value, name: str, where: str) -> str:
+        """A home part's spelling; ``none`` (no such part) as the empty string."""
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            value = f"{value:g}"
+        if not isinstance(value, str) or not value.strip():
+            raise ConfigError(f"{where}: {name} {value!r} must be a string (or 'none')")
+        return "" if value.strip() == NONE else value.strip()
+
+    def _absolute(self, path: str) -> str:
+        # As weather files: the same relative name in two campaign folders is two settings.
+        full = Path(path).expanduser()
+        return os.path.abspath(full if full.is_absolute() else self.base / full)
+
     # -- cases ----------------------------------------------------------------------------
 
     def case(self, values: dict, where: str) -> Case:
@@ -298,6 +363,10 @@ class _Parser:
             dt=self.dt,
             comfort=self.band,
             warmup_hours=self.warmup,
+            modes=self.modes,
+            tariff=values["tariff"],
+            pv=values["pv"],
+            battery=values["battery"],
         )
 
     def parse_one(self, key: str, value, where: str):
@@ -311,6 +380,9 @@ class _Parser:
             "controllers": list(self.default_controllers),
             "forecast_rmse": [0.0],
             "seeds": [0],
+            "tariff": [NONE],
+            "pv": [NONE],
+            "battery": [NONE],
         }
 
     def cases(self) -> list[Case]:

@@ -3,15 +3,18 @@ A sweep's case: a scenario and one controller, and its stable id.
 
 A case is one closed-loop run of a campaign: a weather period (:class:`WeatherSpec`, read when
 the case runs), a house, a unit (the base unit scaled by ``unit_scale``,
-:func:`scaled_heat_pump`), a controller and its settings, a forecast error and a seed.
-:meth:`Case.scenario` is the :class:`~hvaclab.sim.scenario.Scenario` it runs.
+:func:`scaled_heat_pump`), the unit's modes, a controller and its settings, a forecast error, a
+seed and, optionally, the home around the unit (a tariff, PV, a battery: their command-line
+spellings). :meth:`Case.scenario` is the :class:`~hvaclab.sim.scenario.Scenario` it runs.
 
 A case's id is the first 16 hex digits of the SHA-256 of its canonical settings
 (:meth:`Case.settings`): JSON with sorted keys, numbers as floats where the setting is a
 float, house and unit given as their differences from hvaclab's defaults (so a preset and the
 same values written inline share an id), weather files as absolute paths, and only the
-settings of the case's own controller. The id does not include the hvaclab version (stored
-beside each result instead), so an upgrade resumes a campaign instead of restarting it.
+settings of the case's own controller. The modes and the home enter the settings only when a
+case has them (heating, a tariff, PV or a battery), so the ids of cooling cases without a home
+are those they had before. The id does not include the hvaclab version (stored beside each
+result instead), so an upgrade resumes a campaign instead of restarting it.
 """
 
 from __future__ import annotations
@@ -25,6 +28,10 @@ from typing import Any
 
 from hvaclab.comfort import ComfortBand, default_band
 from hvaclab.control import reference_id, spec
+from hvaclab.home.battery import parse_battery
+from hvaclab.home.home import Home
+from hvaclab.home.pv import parse_pv
+from hvaclab.home.tariff import parse_tariff
 from hvaclab.io import HASH_DIGITS, settings_hash
 from hvaclab.plant.heat_pump import HeatPumpParams
 from hvaclab.plant.house import HouseParams
@@ -240,6 +247,14 @@ class Case:
     """Comfort definition."""
     warmup_hours: float = 24.0
     """Warm-up before the period, run with the same controller, outside the KPIs. [h]"""
+    modes: tuple[str, ...] = ("cool",)
+    """The unit's modes (``("heat",)`` heats; the scenario's :attr:`~Scenario.modes`)."""
+    tariff: str = ""
+    """The home's tariff as ``--tariff`` spells it (files as absolute paths); empty: none."""
+    pv: str = ""
+    """The home's PV as ``--pv`` spells it (``KWP[:TILT[:AZIMUTH]]``); empty: none."""
+    battery: str = ""
+    """The home's battery as ``--battery`` spells it (``KWH[:KW]``); empty: none."""
 
     def __post_init__(self) -> None:
         # One form whatever the spelling (lists or tuples, key order): the controller gets
@@ -252,6 +267,29 @@ class Case:
 
     def settings(self) -> dict:
         """Canonical settings: everything that determines the run (its id is their hash)."""
+        out = self._base_settings()
+        if self.modes != ("cool",):
+            out["modes"] = list(self.modes)
+        if self.has_home:
+            out["home"] = {"tariff": self.tariff, "pv": self.pv, "battery": self.battery}
+        return out
+
+    @property
+    def has_home(self) -> bool:
+        """Whether the case runs a home around the unit (a tariff, PV or a battery)."""
+        return bool(self.tariff or self.pv or self.battery)
+
+    def home(self) -> Home | None:
+        """The home of the case's tariff, PV and battery (None without any); BDEW's base load."""
+        if not self.has_home:
+            return None
+        return Home(
+            tariff=parse_tariff(self.tariff) if self.tariff else None,
+            pv=parse_pv(self.pv) if self.pv else None,
+            battery=parse_battery(self.battery) if self.battery else None,
+        )
+
+    def _base_settings(self) -> dict:
         return {
             "schema": SETTINGS_SCHEMA,
             "weather": self.weather.settings(),
@@ -279,14 +317,32 @@ class Case:
         The identification is shared by all cases with the same key.
         """
         s = self.settings()
-        keys = ("weather", "house", "heat_pump", "unit_scale", "dt", "warmup_hours")
-        return settings_hash({k: s[k] for k in keys})
+        keys = ("weather", "house", "heat_pump", "unit_scale", "dt", "warmup_hours", "modes")
+        return settings_hash({k: s[k] for k in keys if k in s})
+
+    @property
+    def cools_only(self) -> bool:
+        """Whether the unit only cools (a shared identification serves it)."""
+        return self.modes == ("cool",)
+
+    @property
+    def tariff_label(self) -> str:
+        """The tariff for tables: a preset's or constant's spelling, a file's stem."""
+        if not self.tariff:
+            return ""
+        kind, _, rest = self.tariff.partition(":")
+        if kind == "dayahead" or self.tariff.endswith(".toml"):
+            return Path(rest if kind == "dayahead" else self.tariff).stem
+        return self.tariff
 
     @property
     def models_needed(self) -> frozenset[str]:
-        """The designs the controller needs (its spec's design), or none."""
+        """The designs the driver identifies for the controller (its spec's design), or none.
+
+        None for a case that heats: its run designs each mode's models itself, on the worker.
+        """
         name = spec(self.controller).design
-        return frozenset() if name is None else frozenset({name})
+        return frozenset() if name is None or not self.cools_only else frozenset({name})
 
     @property
     def heat_pump(self) -> HeatPumpParams:
@@ -332,4 +388,6 @@ class Case:
             warmup_source=source,
             forecast=self.forecast,
             seed=self.seed,
+            home=self.home(),
+            modes=self.modes,
         )

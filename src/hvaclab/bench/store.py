@@ -31,6 +31,7 @@ from typing import IO
 
 from hvaclab.bench.kpis import KPI_UNITS
 from hvaclab.errors import ConfigError
+from hvaclab.home.meter import HOME_KPI_UNITS
 
 #: File name of the store inside the output folder.
 STORE_NAME = "results.sqlite"
@@ -40,7 +41,10 @@ TIMESERIES_DIR = "timeseries"
 LOCK_NAME = ".sweep.lock"
 #: Version of the table layout (stored in the ``meta`` table).
 STORE_SCHEMA = 1
-#: Columns describing a case, besides the KPIs (one column per key of KPI_UNITS, REAL).
+#: The KPI columns (REAL): the run's, then the home's (NaN for a case without a home; their
+#: ``currency`` is the case's tariff's).
+STORE_KPIS = {**KPI_UNITS, **HOME_KPI_UNITS}
+#: Columns describing a case, besides the KPIs (one column per key of STORE_KPIS, REAL).
 CASE_COLUMNS = {
     "case_id": "TEXT PRIMARY KEY",
     "status": "TEXT NOT NULL CHECK (status IN ('done', 'failed'))",
@@ -51,6 +55,10 @@ CASE_COLUMNS = {
     "controller": "TEXT",
     "forecast_rmse": "REAL",
     "seed": "INTEGER",
+    "modes": "TEXT",
+    "tariff": "TEXT",
+    "pv": "TEXT",
+    "battery": "TEXT",
     "plant_key": "TEXT",
     "settings": "TEXT NOT NULL",
     "error": "TEXT",
@@ -121,19 +129,22 @@ class ResultStore:
 
     def _create(self) -> None:
         columns = [f"{name} {kind}" for name, kind in CASE_COLUMNS.items()]
-        columns += [f'"{name}" REAL' for name in KPI_UNITS]
+        columns += [f'"{name}" REAL' for name in STORE_KPIS]
         self.db.execute("BEGIN IMMEDIATE")
         self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
         self.db.execute(
             "INSERT OR IGNORE INTO meta (key, value) VALUES ('schema', ?), ('units', ?)",
-            (str(STORE_SCHEMA), json.dumps(KPI_UNITS, ensure_ascii=False)),
+            (str(STORE_SCHEMA), json.dumps(STORE_KPIS, ensure_ascii=False)),
         )
         self.db.execute(f"CREATE TABLE IF NOT EXISTS cases ({', '.join(columns)})")
-        # A newer hvaclab may compute more KPIs: add their columns to an older store.
+        # A newer hvaclab may compute more KPIs or describe cases by more columns (the home's):
+        # add them to an older store.
         present = {row[1] for row in self.db.execute("PRAGMA table_info(cases)")}
-        for name in KPI_UNITS:
+        added = {**{n: "TEXT" for n in ("modes", "tariff", "pv", "battery")},
+                 **dict.fromkeys(STORE_KPIS, "REAL")}  # fmt: skip
+        for name, kind in added.items():
             if name not in present:
-                self.db.execute(f'ALTER TABLE cases ADD COLUMN "{name}" REAL')
+                self.db.execute(f'ALTER TABLE cases ADD COLUMN "{name}" {kind}')
         self.db.execute("COMMIT")
 
     def _check_schema(self) -> None:
@@ -175,7 +186,7 @@ class ResultStore:
             query += " WHERE status = ?"
             params = (status,)
         frame = pd.read_sql_query(query + " ORDER BY case_id", self.db, params=params)
-        for name in KPI_UNITS:
+        for name in STORE_KPIS:
             if name in frame:
                 frame[name] = pd.to_numeric(frame[name], errors="coerce").astype(float)
         return frame.set_index("case_id")
@@ -190,13 +201,13 @@ class ResultStore:
         ----------
         rows : list of dict
             Each with the keys of :data:`CASE_COLUMNS` (``settings`` a dict) and, for a done
-            case, ``kpis`` (a dict of :data:`KPI_UNITS` values).
+            case, ``kpis`` (a dict of :data:`STORE_KPIS` values).
 
         Notes
         -----
         Upsert on the case id that never replaces a ``done`` row.
         """
-        names = [*CASE_COLUMNS, *KPI_UNITS]
+        names = [*CASE_COLUMNS, *STORE_KPIS]
         quoted = ", ".join(f'"{n}"' for n in names)
         marks = ", ".join("?" for _ in names)
         updates = ", ".join(f'"{n}" = excluded."{n}"' for n in names[1:])
@@ -210,7 +221,7 @@ class ResultStore:
             record = {**row, "settings": json.dumps(row["settings"], sort_keys=True)}
             record.setdefault("finished_at", _now())
             values.append(
-                [record.get(n) for n in CASE_COLUMNS] + [_real(kpis.get(n)) for n in KPI_UNITS]
+                [record.get(n) for n in CASE_COLUMNS] + [_real(kpis.get(n)) for n in STORE_KPIS]
             )
         self.db.execute("BEGIN IMMEDIATE")
         try:

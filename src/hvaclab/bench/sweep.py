@@ -214,12 +214,14 @@ def run_sweep_case(
     try:
         scenario, plant = plant_for(case)
         name = spec(case.controller).design
-        design = (designs or {}).get(name) if name is not None else None
+        # A case that heats designs each mode's models on this worker's plant (cached there).
+        design = (designs or {}).get(name) if name is not None and case.cools_only else None
         # The forecast of the cached plant's weather (the scenario's, without building it).
         provider = scenario.forecast.provider(plant.weather, seed=scenario.seed)
         result = run_case(scenario, case.controller, settings=dict(case.controller_settings),
                           plant=plant, design=design, provider=provider)  # fmt: skip
-        out["kpis"] = result.kpis.to_dict()
+        home = result.home_kpis.to_dict() if result.home_kpis is not None else {}
+        out["kpis"] = {**result.kpis.to_dict(), **home}
         out["status"] = "done"
         if timeseries:
             out["timeseries"] = result.test_run.plant.timeseries
@@ -279,6 +281,10 @@ def _row(case: Case, outcome: dict, campaign: str, version: str) -> dict:
         "controller": case.controller,
         "forecast_rmse": case.forecast_rmse,
         "seed": case.seed,
+        "modes": ",".join(case.modes),
+        "tariff": case.tariff_label,
+        "pv": case.pv,
+        "battery": case.battery,
         "plant_key": case.plant_key,
         "settings": case.settings(),
         "error": outcome["error"],
@@ -615,18 +621,18 @@ def savings_table(frame):
     base_rows = frame[frame["controller"] == reference_id()].groupby(keys)
     base = pd.DataFrame(
         {
-            "energy_base": base_rows["energy_elec"].mean(),
-            "heat_base": base_rows["heat_stored_change"].mean(),
+            "energy_ref": base_rows["energy_elec"].mean(),
+            "heat_ref": base_rows["heat_stored_change"].mean(),
         }
     ).reset_index()
     merged = frame.merge(base, on=keys, how="left")
-    merged["saving_pct"] = 100.0 * (1.0 - merged["energy_elec"] / merged["energy_base"])
+    merged["saving_pct"] = 100.0 * (1.0 - merged["energy_elec"] / merged["energy_ref"])
     # The end-state correction by the benchmark's former rule (a sweep's store holds no
     # run-outs, hvaclab.bench.end_state): the heat stored over the period beyond
     # the reference's, at the case's COP; a store written before the column has NaN here.
-    deferred = (merged["heat_stored_change"] - merged["heat_base"]).fillna(0.0)
+    deferred = (merged["heat_stored_change"] - merged["heat_ref"]).fillna(0.0)
     corrected = merged["energy_elec"] + deferred / merged["cop_mean"]
-    merged["saving_corrected_pct"] = 100.0 * (1.0 - corrected / merged["energy_base"])
+    merged["saving_corrected_pct"] = 100.0 * (1.0 - corrected / merged["energy_ref"])
     grouped = merged.groupby(["weather", "controller", "forecast_rmse"], sort=True)
     table = grouped.agg(
         n=("energy_elec", "size"),

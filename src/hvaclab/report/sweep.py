@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 
 from hvaclab import io
+from hvaclab.bench.home_table import home_table
 from hvaclab.bench.store import ResultStore
 from hvaclab.bench.sweep import DEFAULT_OUT, forecast_table, savings_table
 from hvaclab.control import reference_id
@@ -17,7 +18,8 @@ def report(out=DEFAULT_OUT, console=None) -> dict:
     Aggregate the store in ``out`` into tables and figures, and print the savings table.
 
     The files are ``report/savings.csv``, ``report/forecast.csv``, ``report/savings.png`` and
-    ``report/forecast.png``.
+    ``report/forecast.png``; with cases that have a tariff, ``report/home.csv``
+    (:func:`~hvaclab.bench.home_table.home_table`).
 
     Returns
     -------
@@ -40,6 +42,8 @@ def report(out=DEFAULT_OUT, console=None) -> dict:
     forecast = forecast_table(frame) if len(frame) else savings.iloc[0:0]
     written["savings.csv"] = str(io.write_frame_csv(folder / "savings.csv", savings))
     written["forecast.csv"] = str(io.write_frame_csv(folder / "forecast.csv", forecast))
+    if len(frame) and "tariff" in frame and (frame["tariff"].fillna("") != "").any():
+        written["home.csv"] = str(io.write_frame_csv(folder / "home.csv", home_table(frame)))
     if len(frame):
         if savings["saving_pct"].notna().any():
             save_figure(plot_savings(savings, reference_id()), folder / "savings.png")
