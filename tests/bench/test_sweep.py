@@ -605,3 +605,27 @@ def test_bad_home_axes_are_config_errors_naming_them(tmp_path):
         _campaign('[campaign]\nmodes = "both"\n[axes]\nseeds = [0]\n')
     with pytest.raises(InputFileError):
         _campaign('[axes]\ntariff = ["missing.toml"]\n', tmp_path)
+
+
+def test_a_heating_campaign_runs_its_cases_heating(tmp_path):
+    # [campaign] modes = "heat": the cases' scenarios heat (their ids and plant keys differ from
+    # the same cases cooling) and the store says so.
+    text = """
+        [campaign]
+        modes = "{modes}"
+        [axes]
+        weather = [{{name = "tirana-year", start = "01-20", hours = 12}}]
+        controllers = ["pi-hysteresis", "tou-precool"]
+        tariff = ["ontario-ulo"]
+        """
+    heating = _campaign(text.format(modes="heat"))
+    cooling = _campaign(text.format(modes="cool"))
+    assert heating.cases[0].scenario().modes == ("heat",)
+    assert heating.cases[0].id != cooling.cases[0].id
+    assert heating.cases[0].plant_key != cooling.cases[0].plant_key
+    out = tmp_path / "out"
+    assert run_sweep(heating, out, serial=True).done == 2
+    with ResultStore(out, writer=False) as store:
+        frame = store.frame("done")
+    assert set(frame["modes"]) == {"heat"} and (frame["energy_heat"] > 1.0).all()
+    assert frame["cost"].notna().all()
