@@ -261,6 +261,7 @@ class Case:
         # the same values and the id the same JSON.
         settings = _thawed(_frozen(dict(self.controller_settings)))
         object.__setattr__(self, "controller_settings", settings)
+        object.__setattr__(self, "modes", tuple(self.modes))  # a list is the same modes
 
     def __hash__(self) -> int:
         return hash(self.id)
