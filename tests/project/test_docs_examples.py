@@ -54,4 +54,6 @@ def test_skips_say_why():
     skipped = [(p.name, why) for p in _pages() for _, why in blocks(p) if why is not None]
     assert all(why.strip() for _, why in skipped), skipped
     # The pages whose examples need something a test cannot give them in seconds.
-    assert {name for name, _ in skipped} <= {"interfaces.md", "sweeps.md", "custom-controller.md"}
+    # (learning.md: a PPO training of 100,000 steps; tests/interfaces/test_gym_sb3.py trains.)
+    allowed = {"interfaces.md", "sweeps.md", "custom-controller.md", "learning.md"}
+    assert {name for name, _ in skipped} <= allowed
