@@ -21,6 +21,7 @@ from hvaclab.bench import season
 from hvaclab.bench.case import run_case
 from hvaclab.bench.end_state import EndState, RunOuts, end_state_corrections
 from hvaclab.bench.kpis import KPI_UNITS, Kpis, kpis
+from hvaclab.bench.parts import LongRunParts, open_loop_in_parts
 from hvaclab.bench.provenance import model_order
 from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, comfort_limit, recommend
 from hvaclab.comfort import ComfortBand
@@ -473,10 +474,21 @@ def run_benchmark(
 
     # The house without cooling (warm-up included): the cold discomfort no cooling-only
     # controller can prevent, which the ranking does not count against it.
-    free_run = plant.run(0.0).since(warmup_s)
-    free = kpis(free_run.timeseries, plant.dt, band)
-    if resample_step is not None:
-        free_run = season.resample_result(free_run, resample_step)
+    # A long run is taken in parts (bench.parts): its KPI columns at the plant step, the rest
+    # resampled as it runs, never the whole period's series at the plant step.
+    in_parts = long_run and resample_step is not None
+    if in_parts:
+        assert resample_step is not None  # (in_parts)
+        free_parts = LongRunParts(plant.dt, resample_step)
+        free = kpis(open_loop_in_parts(plant, 0.0, free_parts).since(warmup_s).timeseries,
+                    plant.dt, band)  # fmt: skip
+        assert free_parts.resampled is not None
+        free_run = free_parts.resampled.since(warmup_s)
+    else:
+        free_run = plant.run(0.0).since(warmup_s)
+        free = kpis(free_run.timeseries, plant.dt, band)
+        if resample_step is not None:
+            free_run = season.resample_result(free_run, resample_step)
     # The end-state correction's run-outs: each run's start and end continued under the common
     # controllers over the weather after the period (one plant, built once).
     runouts = RunOuts(scenario, own)
@@ -486,9 +498,10 @@ def run_benchmark(
         name = spec(cid).design
         # A run that heats builds from the cached designs of each mode (build() finds them).
         design = done.get(name) if name is not None and not year_round else None
+        parts = LongRunParts(plant.dt, resample_step) if resample_step and in_parts else None
         try:
             case = run_case(scenario, cid, settings=own.get(cid), plant=plant, design=design,
-                            provider=provider)  # fmt: skip
+                            provider=provider, parts=parts)  # fmt: skip
             start = case.test_run.plant.timeseries.iloc[0]
             outs = runouts.of_run(start, case.run.plant.final)
         except Exception as exc:  # a controller that fails is a result; the others go on
@@ -504,7 +517,10 @@ def run_benchmark(
             home = run.home
             if home is not None:
                 home = season.resample(home, plant.dt, resample_step)
-            resampled = season.resample_result(run.plant, resample_step)
+            resampled = (
+                parts.resampled if parts is not None and parts.resampled is not None
+                else season.resample_result(run.plant, resample_step)
+            )  # fmt: skip
             # The controller log at the written stamps: what the time series' join reads
             # (each stamp takes the last call at or before it); a year of 60 s calls is 30 MB.
             log = run.controller_log

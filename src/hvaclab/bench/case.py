@@ -24,6 +24,7 @@ from hvaclab.errors import ConfigError
 from hvaclab.home.meter import HomeKpis, home_kpis
 from hvaclab.plant.plant import Plant
 from hvaclab.sim import ClosedLoopResult, run_closed_loop
+from hvaclab.sim.closed_loop import RunParts
 from hvaclab.sim.forecast import ForecastProvider
 from hvaclab.sim.home import HomeRuntime
 from hvaclab.sim.scenario import Scenario
@@ -86,6 +87,7 @@ def run_case(
     plant: Plant | None = None,
     design: Design | None = None,
     provider: ForecastProvider | None = None,
+    parts: RunParts | None = None,
 ) -> CaseResult:
     """
     Run a controller on a scenario and score the period.
@@ -107,6 +109,9 @@ def run_case(
         A design to build from instead of designing on the plant (a model file).
     provider : ForecastProvider, optional
         The forecast (default :meth:`Scenario.provider`); the run resets it with the seed.
+    parts : RunParts, optional
+        Take the plant's series part by part as it runs (a long run:
+        :class:`~hvaclab.bench.parts.LongRunParts`); the case's run then holds what they keep.
 
     Returns
     -------
@@ -127,7 +132,7 @@ def run_case(
     own = controller_settings(cid, built) if isinstance(controller, str) else {}  # before
     forecast = provider if provider is not None else scenario.provider()
     runtime = HomeRuntime(home, plant) if home is not None else None
-    run = run_closed_loop(built, plant, forecast, seed=scenario.seed, home=runtime)
+    run = run_closed_loop(built, plant, forecast, seed=scenario.seed, home=runtime, parts=parts)
     test = run.since(scenario.warmup_seconds)
     ts = test.plant.timeseries
     change = stored_heat_change(

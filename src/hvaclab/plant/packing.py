@@ -4,12 +4,14 @@ The compiled time loop's inputs (:func:`hvaclab.plant.kernel.run_steps`).
 The unit's, the house's and the discretised network's constants packed into the kernel's parameter
 vector, and the performance map's grid and node table in the layout the kernel reads.
 
-Both time loops write the same log, one row per :data:`LOG_NAMES` entry.
+Both time loops write the same log, one row per :data:`LOG_NAMES` entry (:func:`new_log`), in
+memory whose pages a long run read part by part hands back (:func:`release_log`).
 """
 
 from __future__ import annotations
 
 import math
+import mmap
 
 import numpy as np
 
@@ -157,3 +159,37 @@ def empty_heating_tables() -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarr
     grid = (np.zeros(4), np.ones(4), np.full(4, 2, dtype=np.int64))
     table = np.zeros((16, N_LOOP_QUANTITIES))
     return grid, table, table.copy()
+
+
+def new_log(n_steps: int) -> tuple[np.ndarray, mmap.mmap]:
+    """
+    A zero log of ``n_steps`` columns (rows :data:`LOG_NAMES`) in its own anonymous memory map.
+
+    Returns
+    -------
+    (ndarray, mmap.mmap)
+        The log, and the map that holds it (for :func:`release_log`).
+    """
+    shape = (len(LOG_NAMES), n_steps)
+    count = shape[0] * shape[1]
+    memory = mmap.mmap(-1, max(1, count) * 8)
+    return np.frombuffer(memory, dtype=float, count=count).reshape(shape), memory
+
+
+def release_log(memory: mmap.mmap, shape: tuple[int, int], first: int, stop: int) -> None:
+    """
+    Hand back the whole memory pages of a :func:`new_log`'s columns ``first <= k < stop``.
+
+    Where the platform offers it (``madvise``; on Linux the pages read as zeros afterwards);
+    elsewhere nothing is handed back and nothing changes.
+    """
+    dontneed = getattr(mmap, "MADV_DONTNEED", None)
+    if dontneed is None or not hasattr(memory, "madvise"):
+        return
+    page = mmap.PAGESIZE
+    row_bytes = shape[1] * 8
+    for row in range(shape[0]):
+        lo = -(-(row * row_bytes + first * 8) // page) * page  # the pages wholly inside
+        hi = (row * row_bytes + stop * 8) // page * page
+        if hi > lo:
+            memory.madvise(dontneed, lo, hi - lo)

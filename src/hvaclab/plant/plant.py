@@ -306,12 +306,11 @@ class Plant:
             self._migrated = -hp.migration_loss * math.expm1(-init.off_time / hp.tau_migration)
         self._water = float(init.coil_water)
         n = self.n_steps
-        # The last run's log let go first: a year's is 557 MB, and a result that still needs it
-        # holds its own reference (its columns are views of it).
-        for name in ("_log_array", "_log"):
+        for name in ("_log_array", "_log", "_log_map"):  # the last run's (a year's: 557 MB) first
             self.__dict__.pop(name, None)
-        self._log_array = np.zeros((len(packing.LOG_NAMES), n))
+        self._log_array, self._log_map = packing.new_log(n)
         self._log = dict(zip(packing.LOG_NAMES, self._log_array, strict=True))
+        self._released = 0  # the log's steps before this one were handed back (release())
         power = init.power_elec
         self._last_power_elec = self.heat_pump.power_controls if power is None else float(power)
         self._last_command = float(init.command)
@@ -617,8 +616,8 @@ class Plant:
             averaged over each of those steps (``k - start`` values), as in
             :attr:`~hvaclab.plant.result.PlantResult.timeseries` [W].
         """
-        if not (isinstance(start, int) and 0 <= start <= self.k):
-            raise ConfigError(f"trace start {start!r} is outside 0..{self.k}")
+        if not (isinstance(start, int) and self._released <= start <= self.k):
+            raise ConfigError(f"trace start {start!r} is outside {self._released}..{self.k}")
         hp, k = self.heat_pump, self.k
         log = self._log
         temp = np.array([*log["temp_in"][start:k], self._x[0]])
@@ -632,20 +631,46 @@ class Plant:
 
     # -- results --------------------------------------------------------------------------
 
-    def result(self) -> PlantResult:
+    def result(self, steps: tuple[int, int] | None = None) -> PlantResult:
         """
         The run so far as a :class:`~hvaclab.plant.result.PlantResult`.
 
         The time series of the simulated steps (:func:`hvaclab.plant.series.plant_result`).
 
+        Parameters
+        ----------
+        steps : (int, int), optional
+            Only the steps ``first <= k < stop`` of the run so far (default: all).
+
         Raises
         ------
         ConfigError
-            If no step has been simulated yet.
+            If no step has been simulated yet, or the steps asked for are not all simulated
+            and held (:meth:`release`).
         """
         if self.k == 0:
             raise ConfigError("no plant step has been simulated yet")
-        return plant_result(self)
+        first, stop = (0, self.k) if steps is None else (int(steps[0]), int(steps[1]))
+        if not self._released <= first < stop <= self.k:
+            raise ConfigError(
+                f"plant steps {first}..{stop} are not all held: the run holds "
+                f"{self._released}..{self.k}"
+            )
+        return plant_result(self, None if steps is None else (first, stop))
+
+    def release(self, before: int) -> None:
+        """
+        Hand the log of the steps before ``before`` (``0 <= before <= k``) back to the system.
+
+        A long run read part by part (:meth:`result` with ``steps``) needs only the part it
+        reads; released steps can no longer be read (:meth:`result` and :meth:`trace` say so).
+        """
+        if not (isinstance(before, int) and 0 <= before <= self.k):
+            raise ConfigError(f"release: step {before!r} is outside 0..{self.k}")
+        if before <= self._released:
+            return
+        packing.release_log(self._log_map, self._log_array.shape, self._released, before)
+        self._released = before
 
 
 def simulate(

@@ -28,7 +28,7 @@ if TYPE_CHECKING:  # the plant hands itself in; no import of it at run time
 OPERATIVE_AIR, OPERATIVE_SURFACE = 0.3, 0.7
 
 
-def plant_result(plant: Plant) -> PlantResult:
+def plant_result(plant: Plant, steps: tuple[int, int] | None = None) -> PlantResult:
     """
     The run of ``plant`` so far (at least one step) as a :class:`PlantResult`.
 
@@ -36,15 +36,21 @@ def plant_result(plant: Plant) -> PlantResult:
     ----------
     plant : Plant
         A plant that has simulated some steps.
+    steps : (int, int), optional
+        Only the plant steps ``first <= k < stop`` (default: all so far), indexed by their own
+        times: each row as the whole run's result has it, so that consecutive parts
+        concatenated are that result (``final`` is the plant's state now, whatever the part).
 
     Returns
     -------
     PlantResult
     """
-    n = plant.k
+    first, stop = (0, plant.k) if steps is None else steps
+    n = stop - first
     hp, net = plant.heat_pump, plant.network
-    log = {name: np.asarray(values[:n]) for name, values in plant._log.items()}
-    b = {name: value[..., :n] for name, value in plant._boundary.items()}
+    log = {name: np.asarray(values[first:stop]) for name, values in plant._log.items()}
+    b = {name: value[..., first:stop] for name, value in plant._boundary.items()}
+    rel_hum_out = plant._steps[4][first:stop]
     speed_rps = log["speed_rps"]
     running = speed_rps > 0.0
     heating = log["mode"] == 1.0
@@ -88,7 +94,7 @@ def plant_result(plant: Plant) -> PlantResult:
     power_cool = log["power_sens"] + log["power_lat"]
     # Heat delivered in heating mode: the indoor coil's, less what a defrost takes back.
     power_heat = np.where(heating, -power_cool, 0.0)
-    temp_evap, temp_cond = _refrigerant_temperatures(plant, log, temp_out, running)
+    temp_evap, temp_cond = _refrigerant_temperatures(plant, log, temp_out, rel_hum_out, running)
     with np.errstate(invalid="ignore", divide="ignore"):
         cop = np.where(
             running & ~defrost, np.where(heating, power_heat, power_cool) / power_elec, np.nan
@@ -140,7 +146,7 @@ def plant_result(plant: Plant) -> PlantResult:
             "temp_evap": temp_evap,
             "temp_cond": temp_cond,
         },
-        index=pd.Index(np.arange(n) * plant.dt, name="time"),
+        index=pd.Index((first + np.arange(n)) * plant.dt, name="time"),
         copy=False,  # one block per column: a season's columns are not copied together
     )
     qs, ql, _, qc = plant._lags
@@ -164,7 +170,7 @@ def plant_result(plant: Plant) -> PlantResult:
         grid_exits += count_grid_exits(
             plant.heating_maps[0],
             conditions[heating_rows],
-            fourth=plant._steps[4][:n][heating_rows],
+            fourth=rel_hum_out[heating_rows],
         )
     return PlantResult(
         timeseries=frame,
@@ -210,7 +216,7 @@ def _times_phi(matrix: np.ndarray, phi: list) -> np.ndarray:
     return out
 
 
-def _refrigerant_temperatures(plant: Plant, log, temp_out, running):
+def _refrigerant_temperatures(plant: Plant, log, temp_out, rel_hum_out, running):
     """Evaporating and condensing temperatures of the running steps (NaN when stopped)."""
     n = running.size
     temp_evap, temp_cond = np.full(n, np.nan), np.full(n, np.nan)
@@ -234,7 +240,7 @@ def _refrigerant_temperatures(plant: Plant, log, temp_out, running):
         """The clean and frosted heating maps' temperatures, weighed by the coil's blockage."""
         assert maps is not None  # (only asked for when the unit has heated)
         blockage = np.minimum(log["frost_mass"][rows] / plant.heat_pump.frost_mass_defrost, 1.0)
-        point = (speed[rows], temp_in[rows], temp_out[rows], plant._steps[4][:n][rows])
+        point = (speed[rows], temp_in[rows], temp_out[rows], rel_hum_out[rows])
         if plant.fast:  # the compiled interpolation on the heating maps' tables
             heat_grid = plant._kernel_inputs[10:13]
             clean, frosted = (kernel.interpolate_points(*point, *heat_grid, table)

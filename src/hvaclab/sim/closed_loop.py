@@ -23,10 +23,11 @@ come with a mode of its own (``override_mode``).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -120,6 +121,26 @@ class ClosedLoopResult:
             }
         )
         return out
+
+
+class RunParts(Protocol):
+    """
+    Where a long run's plant series goes part by part (:meth:`ClosedLoop.run`'s ``parts``).
+
+    The loop hands each part of ``steps`` plant steps (the last one shorter) to :meth:`take`
+    as soon as it is simulated, then lets the plant release it (:meth:`Plant.release`);
+    :meth:`result` is then the run's plant result, as the taker chose to keep it.
+    """
+
+    steps: int
+    """Plant steps per part (the loop takes the least whole number of controller periods that
+    is also a whole number of these)."""
+
+    def take(self, plant: Plant, first: int, stop: int) -> None:
+        """The steps ``first <= k < stop``, just simulated (``plant.result(steps=...)``)."""
+
+    def result(self, plant: Plant) -> PlantResult:
+        """The run's plant result, once every part is taken."""
 
 
 class ClosedLoop:
@@ -284,7 +305,12 @@ class ClosedLoop:
         if self.home is not None:
             self.home.advance(self.plant)
 
-    def run(self, override: Callable[[float], float | None] | None = None) -> ClosedLoopResult:
+    def run(
+        self,
+        override: Callable[[float], float | None] | None = None,
+        *,
+        parts: RunParts | None = None,
+    ) -> ClosedLoopResult:
         """
         Advance to the end of the period, one controller period at a time.
 
@@ -293,11 +319,19 @@ class ClosedLoop:
         override : callable, optional
             ``override(time)`` at each controller instant [s]: a command that replaces the
             controller's over that period, or None.
+        parts : RunParts, optional
+            Hand the plant's series over part by part as the run goes (a long run: the plant
+            holds one part's log at a time, not the whole period's); the result's plant is
+            then ``parts.result(plant)``. From the start of the period, without ``override``.
         """
         if self.controller is None:
             raise ConfigError("run() needs a controller; advance() takes commands")
         plant = self.plant
         period = self._period_steps * plant.dt
+        if parts is not None:
+            if override is not None:
+                raise ConfigError("a run in parts takes no override")
+            return self._run_in_parts(parts)
         if override is None and plant.k % self._period_steps == 0:
             if not self._rows:
                 from hvaclab.sim.compiled import run_compiled, usable
@@ -316,16 +350,45 @@ class ClosedLoop:
             self.advance(period, None if override is None else override(self.time))
         return self.result()
 
-    def result(self) -> ClosedLoopResult:
-        """The run so far."""
+    def _run_in_parts(self, parts: RunParts) -> ClosedLoopResult:
+        """:meth:`run` handing each part of the plant's series to ``parts`` as it is done."""
+        plant = self.plant
+        if plant.k != 0 or self._rows or not (isinstance(parts.steps, int) and parts.steps > 0):
+            raise ConfigError(
+                f"a run in parts starts at the period's start, in parts of a positive whole "
+                f"number of plant steps; got {parts.steps!r} steps at step {plant.k}"
+            )
+        size = math.lcm(parts.steps, self._period_steps)
+        from hvaclab.sim.compiled import run_compiled, usable
+
+        code = usable(self)
+        period = self._period_steps * plant.dt
+        while not plant.done:
+            first = plant.k
+            stop = min(first + size, plant.n_steps)
+            if code is not None:  # the compiled loop to the part's end, its state carried on
+                self._compiled_logs.append(run_compiled(self, code, until=stop))
+            else:
+                while plant.k < stop:
+                    self._call_controller(None)
+                    self.observation = plant.advance(self._u_controller, period,
+                                                     mode=self._mode)  # fmt: skip
+                    self._advance_home()
+            parts.take(plant, first, stop)
+            plant.release(stop)
+        return self.result(plant_result=parts.result(plant))
+
+    def result(self, plant_result: PlantResult | None = None) -> ClosedLoopResult:
+        """The run so far (its plant's series ``plant_result``, default the plant's own)."""
         log = pd.DataFrame(self._rows, index=pd.Index(self._times, name="time", dtype=float))
         if self._compiled_logs:
-            log = pd.concat([*self._compiled_logs, log]) if self._rows else self._compiled_logs[0]
+            logs = [*self._compiled_logs, log] if self._rows else self._compiled_logs
+            log = pd.concat(logs) if len(logs) > 1 else logs[0]
         if self._overridden and "override" not in log:
             log["override"] = np.nan
         controller = self.controller.id if self.controller is not None else "none"
         return ClosedLoopResult(
-            plant=self.plant.result(),
+            plant=self.plant.result() if plant_result is None else plant_result,
             controller_log=log,
             controller=controller,
             forecast=self.provider.kind,
@@ -341,6 +404,7 @@ def run_closed_loop(
     seed: int | None = 0,
     override: Callable[[float], float | None] | None = None,
     home: HomeRuntime | None = None,
+    parts: RunParts | None = None,
 ) -> ClosedLoopResult:
     """
     Run a controller on the plant over the whole weather period (:class:`ClosedLoop`).
@@ -360,10 +424,13 @@ def run_closed_loop(
         that controller instant, or None (see :meth:`ClosedLoop.run`).
     home : HomeRuntime, optional
         The home run beside the plant (see :class:`ClosedLoop`).
+    parts : RunParts, optional
+        Take the plant's series part by part (see :meth:`ClosedLoop.run`).
 
     Returns
     -------
     ClosedLoopResult
     """
     plant = plant if plant is not None else Plant()
-    return ClosedLoop(plant, controller, forecast, seed=seed, home=home).run(override)
+    loop = ClosedLoop(plant, controller, forecast, seed=seed, home=home)
+    return loop.run(override, parts=parts)

@@ -212,9 +212,9 @@ def _store_state(code: CompiledController, last_mode: float, info: dict) -> None
         year._info = dict(info)
 
 
-def run_compiled(loop, code: CompiledController) -> pd.DataFrame:
+def run_compiled(loop, code: CompiledController, until: int | None = None) -> pd.DataFrame:
     """
-    Run a closed loop to the end of its period in the compiled loop.
+    Run a closed loop to the end of its period (or to step ``until``) in the compiled loop.
 
     Parameters
     ----------
@@ -222,6 +222,9 @@ def run_compiled(loop, code: CompiledController) -> pd.DataFrame:
         Reset or advanced to a controller instant; its plant, controller and forecast.
     code : CompiledController
         From :func:`usable`.
+    until : int, optional
+        The plant step to stop at, a controller instant (default: the period's end); the
+        controllers' state is theirs again at the end, so a further call goes on from there.
 
     Returns
     -------
@@ -235,7 +238,8 @@ def run_compiled(loop, code: CompiledController) -> pd.DataFrame:
     _load_state(code)
     period = loop._period_steps
     k0 = plant.k
-    calls = -(-(plant.n_steps - k0) // period)
+    end = plant.n_steps if until is None else min(int(until), plant.n_steps)
+    calls = -(-(end - k0) // period)
     horizon = max(1, int(loop.controller.horizon))
     if code.gradient:
         forecast = np.ascontiguousarray(
@@ -254,7 +258,7 @@ def run_compiled(loop, code: CompiledController) -> pd.DataFrame:
     last0 = _MODE_CODE[year._mode] if year is not None and year._mode is not None else -1.0
     started = _time.perf_counter()
     k = run_classical(
-        k0, period, calls, plant.dt, plant.n_steps, last0, unit, code.par, code.state,
+        k0, period, calls, plant.dt, end, last0, unit, code.par, code.state,
         code.changeover, code.change_par, code.change_state, forecast, f0, int(code.gradient),
         commands, info, modes, state, *plant._kernel_inputs, plant._log_array,
     )  # fmt: skip
