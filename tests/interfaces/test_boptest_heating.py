@@ -86,3 +86,25 @@ def test_boptests_heat_pump_names_drive_the_unit_as_its_own_do():
     case = ResidentialCoolingCase()
     with pytest.raises(ConfigError, match="the same input"):
         case.advance({"oveSpeed_u": 0.5, "oveHeaPumY_u": 0.6, "oveSpeed_activate": 1})
+
+
+def test_a_february_test_of_a_heat_pump_client_is_scored_on_the_year_band():
+    # BOPTEST-Gym's examples select BOPTEST's heat pump case by name and initialise 1 February
+    # after a 3-day warm-up, without a final time; the baseline heats to the heating band, which
+    # the summer band (24-27 °C) would have counted as 3 K too cold all along.
+    from hvaclab.interfaces.boptest.points import TESTCASE_ALIASES
+    from hvaclab.interfaces.boptest.registry import TestRegistry
+
+    registry = TestRegistry()
+    with pytest.raises(Exception, match="Unknown test case"):
+        registry.select("bestest_air")
+    case = registry.get(registry.select(TESTCASE_ALIASES[0]))
+    case.initialize(31 * SECONDS_PER_DAY, 3 * SECONDS_PER_DAY)
+    year = case.data.period_band(None)
+    assert case.band == year and year.lower == case.data.heating_band.lower
+    case.set_step({"step": 3600.0})
+    temps = [case.advance({})[1]["reaTZon_y"] - 273.15 for _ in range(24)]
+    assert min(temps) > year.lower  # the baseline holds the house inside the year's band
+    kpis = case.get_kpis()[1]
+    # (the summer band would count about 3 K x 24 h; the year's counts a few minutes' dips)
+    assert kpis["tdis_tot"] < 1.0 and kpis["ener_tot"] > 0.0

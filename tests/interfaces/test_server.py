@@ -354,7 +354,12 @@ def test_forecast_points_over_the_year(client):
     assert fc["time"] == [start + 1800.0 * i for i in range(49)]
     truth = data.weather.sample(fc["time"])
     assert fc["TDryBul"] == pytest.approx((truth["temp_out"] + KELVIN).tolist(), abs=1e-9)
-    assert fc["LowerSetp[1]"] == [24.0 + KELVIN] * 49 and fc["UpperSetp"] == [27.0 + KELVIN] * 49
+    # A test of the client's own window on a case that heats and cools: the year's band (from
+    # the heating band's lower bound to the cooling band's upper).
+    band = data.period_band(None)
+    assert (band.lower, band.upper) == (data.heating_band.lower, data.band.upper)
+    assert fc["LowerSetp[1]"] == [band.lower + KELVIN] * 49
+    assert fc["UpperSetp"] == [band.upper + KELVIN] * 49
     assert set(fc["PriceElectricPowerConstant"]) == {PRICE_CONSTANT}
     assert set(fc["EmissionsElectricPower"]) == {EMISSION_FACTOR}
     # Day rate 07:00-22:00 local time: 01:00 CEST is night, 12:00 day.
@@ -707,7 +712,7 @@ def test_a_test_across_window_boundaries_equals_one_plant(daily_windows):
     for name in ("tdis_tot", "ener_tot", "cost_tot", "emis_tot", "pele_tot"):
         assert kpis[name] == pytest.approx(alone[name], rel=1e-9, abs=1e-12), name
     ts = single.plant.result().timeseries.iloc[round(warmup / 10.0) :]
-    band = default_data().band
+    band = default_data().period_band(None)  # the band of a test of the client's own window
     reference = boptest_kpis(ts, 10.0, band, floor_area=AREA, price=0.0,
                              emission_factor=EMISSION_FACTOR)  # fmt: skip
     for name in ("tdis_tot", "ener_tot", "emis_tot", "pele_tot"):

@@ -117,7 +117,7 @@ class ResidentialCoolingCase:
         if isinstance(data, Plant):
             data = TestCaseData.from_plant(data)
         self.data = data if data is not None else default_data()
-        self.band = self.data.band
+        self.band = self.data.period_band(None)
         if baseline is None:
             baseline = reference_id()
         if isinstance(baseline, str):
@@ -259,8 +259,9 @@ class ResidentialCoolingCase:
             End of the test (BOPTEST's service accepts it), after ``start_time``; default and
             at the latest the data's end. [s]
         band : ComfortBand, optional
-            The band the test is scored on (default the test case's, the cooling band; a
-            scenario period's is :meth:`TestCaseData.period_band`).
+            The band the test is scored on (default :meth:`TestCaseData.period_band` of a test
+            of the client's own window: the year's where the unit heats and cools, else the
+            cooling band; a scenario period's is that period's).
 
         Returns
         -------
@@ -297,7 +298,7 @@ class ResidentialCoolingCase:
         last_stamp = float(data.stamps[max(data.stamp_after(end), round(t0 / data.spacing) + 1)])
         self._n_steps = min(round((end - t0) / dt), math.floor((last_stamp - t0) / dt + 1e-9))
         self._k_start = min(round((start - t0) / dt), self._n_steps)
-        self.band = band if band is not None else data.band
+        self.band = band if band is not None else data.period_band(None)
         self._results = Results(t0, dt)
         self._kpis = KpiAccumulator(data, self.band, t0, self._k_start)
         self._advance_end: float | None = None

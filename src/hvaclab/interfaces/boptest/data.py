@@ -198,13 +198,14 @@ class TestCaseData:
         """
         The band a test of a period is scored on.
 
-        A heating period's the heating band; ``full_period``'s, where the unit heats and cools,
-        the year's (:attr:`~hvaclab.comfort.SeasonalComfort.year`); any other test's the cooling
-        band, as before.
+        A heating period's the heating band; a cooling period's the cooling band; ``full_period``
+        and a test of the client's own window (``name`` None), where the unit heats and cools,
+        the year's (:attr:`~hvaclab.comfort.SeasonalComfort.year`: a February test is not
+        scored on the summer band); on a cooling-only case the cooling band.
         """
         if name is not None and name.endswith("_heat_day"):
             return self.heating_band
-        if name == "full_period" and len(self.modes) == 2:
+        if name in ("full_period", None) and len(self.modes) == 2:
             return SeasonalComfort(self.heating_band, self.band).year
         return self.band
 

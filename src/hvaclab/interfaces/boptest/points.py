@@ -13,6 +13,10 @@ from hvaclab.units import KELVIN
 
 #: Test case name, as in ``POST /testcases/residential_cooling/select``.
 TESTCASE_NAME = "residential_cooling"
+#: Names a client may select the case by besides :data:`TESTCASE_NAME`: BOPTEST's heat pump
+#: case, whose clients (BOPTEST-Gym's examples select it by default) then drive this case by
+#: its point names (:data:`INPUT_ALIASES`); ``/name`` still answers :data:`TESTCASE_NAME`.
+TESTCASE_ALIASES = ("bestest_hydronic_heat_pump",)
 #: The command input and its activation (BOPTEST's overwrite block ``oveSpeed``).
 INPUT_U = "oveSpeed_u"
 INPUT_ACTIVATE = "oveSpeed_activate"

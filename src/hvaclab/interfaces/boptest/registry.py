@@ -15,7 +15,7 @@ from hvaclab.errors import ConfigError, HvaclabError
 from hvaclab.interfaces.boptest.bodies import read_number
 from hvaclab.interfaces.boptest.case import ResidentialCoolingCase
 from hvaclab.interfaces.boptest.data import TestCaseData, default_data
-from hvaclab.interfaces.boptest.points import TESTCASE_NAME
+from hvaclab.interfaces.boptest.points import TESTCASE_ALIASES, TESTCASE_NAME
 
 #: Default cap on concurrent tests (service paths) and idle time before a test expires. [s]
 MAX_TESTS = 64
@@ -84,7 +84,7 @@ class TestRegistry:
 
     def select(self, name: str) -> str:
         """A new test of ``name``; returns its id."""
-        if name != TESTCASE_NAME:
+        if name != TESTCASE_NAME and name not in TESTCASE_ALIASES:
             raise NotFoundError(
                 f"Unknown test case {name!r}; this service runs {TESTCASE_NAME!r}."
             )
