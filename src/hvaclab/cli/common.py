@@ -394,8 +394,9 @@ def _one_blas_thread() -> None:
 
 #: glibc's ``M_MMAP_THRESHOLD`` option of ``mallopt`` (malloc.h).
 _M_MMAP_THRESHOLD = -3
-#: Allocations from this size on get their own pages, returned when freed. [bytes]
-MMAP_THRESHOLD = 1 << 20
+#: Allocations from this size on get their own pages, returned when freed: a year's columns
+#: (25 MB); smaller ones come from the heap, without a system call each. [bytes]
+MMAP_THRESHOLD = 16 << 20
 
 
 def _fixed_mmap_threshold() -> None:
@@ -404,9 +405,10 @@ def _fixed_mmap_threshold() -> None:
 
     glibc raises its threshold for that to the size of each mapped block freed, up to 32 MB;
     a long run's step-sized arrays (25 MB a column for a year at 10 s) then came from the heap,
-    whose freed gaps the process keeps: a year's benchmark held 0.2 GiB more at its peak. A
-    threshold set once stays fixed (``mallopt(3)``); ``MALLOC_MMAP_THRESHOLD_`` in the
-    environment chooses another.
+    whose freed gaps the process keeps: a year's benchmark on chicago.epw held 0.13 GiB more at
+    its peak (1.85 GiB for its processes, against 1.72 GiB at 16 MiB and 1.63 GiB at 1 MiB, whose
+    system calls cost a fifth more CPU). A threshold set once stays fixed (``mallopt(3)``);
+    ``MALLOC_MMAP_THRESHOLD_`` in the environment chooses another.
     """
     import ctypes
     import os
