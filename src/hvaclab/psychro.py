@@ -111,6 +111,30 @@ def _ln_sat_water(temp):
     return -5.8002206e3 / t + poly + 6.5459673 * np.log(t)
 
 
+def sat_water_and_slope(temp):
+    """Saturation pressure over liquid water [Pa] and its log's derivative [1/K] (ASHRAE eq. 6).
+
+    Both at once, for Newton iterations on saturated air (the analytic slope where a finite
+    difference would cost a second evaluation).
+
+    Parameters
+    ----------
+    temp : float or array
+        Temperature. [°C]
+
+    Returns
+    -------
+    p_sat, slope : float or array
+        :func:`sat_vapour_pressure` over liquid water [Pa] and d ln(p_sat) / dT [1/K].
+    """
+    t = np.asarray(temp, dtype=float) + ZERO_CELSIUS
+    inv = 1.0 / t
+    poly = 1.3914993 + t * (-4.8640239e-2 + t * (4.1764768e-5 - 1.4452093e-8 * t))
+    slope = -4.8640239e-2 + t * (2.0 * 4.1764768e-5 - 3.0 * 1.4452093e-8 * t)
+    p_sat = np.exp(-5.8002206e3 * inv + poly + 6.5459673 * np.log(t))
+    return p_sat, inv * (5.8002206e3 * inv + 6.5459673) + slope
+
+
 def hum_ratio_from_vapour_pressure(vapour_pressure, pressure=P_STANDARD):
     """
     Humidity ratio from the partial pressure of water vapour.

@@ -43,7 +43,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from hvaclab.psychro import CP_DRY_AIR, CP_VAPOUR, H_FG_0, enthalpy, hum_ratio_sat
+from hvaclab.psychro import (
+    CP_DRY_AIR,
+    CP_VAPOUR,
+    H_FG_0,
+    MOLAR_MASS_RATIO,
+    enthalpy,
+    hum_ratio_sat,
+    sat_water_and_slope,
+)
 
 #: Specific heat of liquid water (the condensate). [J/(kg K)]
 CP_WATER = 4186.0
@@ -237,14 +245,22 @@ def _sat_enthalpy(temp, pressure):
 
 
 def _sat_temp_from_enthalpy(h, guess, pressure):
-    """Temperature of saturated air of enthalpy ``h``: Newton from ``guess``, six steps.
+    """Temperature of saturated air of enthalpy ``h``: Newton from ``guess``, five steps.
 
-    The saturation curve is smooth and convex; the step falls below 1e-10 K by the fourth.
+    The saturation curve is smooth and convex; with the analytic slope the fourth step is below
+    1e-5 K and the fifth below 1e-12 K over every map's grid (a map's grid solve spends most of
+    its time here).
     """
     temp = np.asarray(guess, dtype=float)
-    for _ in range(6):
-        value = _sat_enthalpy(temp, pressure)
-        slope = (_sat_enthalpy(temp + 1e-3, pressure) - value) / 1e-3
+    for _ in range(5):
+        p_sat, ln_slope = sat_water_and_slope(temp)
+        dry = pressure - p_sat
+        hum = MOLAR_MASS_RATIO * p_sat / dry
+        latent = H_FG_0 + CP_VAPOUR * temp
+        value = CP_DRY_AIR * temp + hum * latent
+        # dW/dT = 0.622 p / (p - p_s)^2 dp_s/dT, with dp_s/dT = p_s d(ln p_s)/dT.
+        d_hum = MOLAR_MASS_RATIO * pressure * p_sat * ln_slope / (dry * dry)
+        slope = CP_DRY_AIR + hum * CP_VAPOUR + latent * d_hum
         temp = temp - (value - h) / slope
     return temp
 

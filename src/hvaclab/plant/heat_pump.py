@@ -25,7 +25,7 @@ import numpy as np
 
 from hvaclab.errors import ConfigError, SolverError
 from hvaclab.plant import compressor, heat_exchanger
-from hvaclab.plant.newton import newton2
+from hvaclab.plant.newton import newton2, remember_last
 from hvaclab.plant.refrigerant import REFRIGERANTS, cycle_properties
 from hvaclab.psychro import P_STANDARD, density_dry_air
 
@@ -561,7 +561,7 @@ def solve_cycle(
     :math:`\dot m (h_1 - h_4) + P_{comp} = \dot Q_{c,air}(T_c)` with
     :math:`\dot m = \eta_v \rho_1 V_d N` and
     :math:`P_{comp} = \dot m (h_{2s} - h_1) / (\eta_{is} \eta_{motor})`. The Jacobian is taken
-    by central differences; steps are limited to 4 K.
+    by forward differences; steps are limited to 4 K.
     """
     props = cycle_properties(params.refrigerant, params.superheat, params.subcooling)
     speed, temp_in, hum_in, temp_out = np.broadcast_arrays(
@@ -583,11 +583,16 @@ def solve_cycle(
 
     compressor_model = compressor if compressor is not None else physical_compressor(params)
 
-    def residuals(te, tc, fan_out, index):
-        q_evap, power, _, _ = refrigerant_side_at(te, tc, index)
+    @remember_last
+    def evaporator_duty(te, index):
         sens, lat, _ = heat_exchanger.evaporator_heat(
             te, temp_in[index], hum_in[index], ua_in[index], air_in[index], pressure
         )
+        return sens, lat
+
+    def residuals(te, tc, fan_out, index):
+        q_evap, power, _, _ = refrigerant_side_at(te, tc, index)
+        sens, lat = evaporator_duty(te, index)  # the same te for the derivative in tc
         ua = ua_out[index] * fan_out**heat_exchanger.UA_FLOW_EXPONENT
         rej = heat_exchanger.condenser_heat(tc, temp_out[index], ua, air_out[index] * fan_out)
         scale = 1e-3  # work in kW so the Jacobian is well scaled

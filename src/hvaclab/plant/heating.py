@@ -46,7 +46,7 @@ from hvaclab.plant.heat_pump import (
     airflow_fraction,
     physical_compressor,
 )
-from hvaclab.plant.newton import newton2
+from hvaclab.plant.newton import newton2, remember_last
 from hvaclab.plant.refrigerant import TEMP_EVAP_RANGE, cycle_properties
 from hvaclab.psychro import L_FUSION, P_STANDARD, density_dry_air, hum_ratio_sat
 
@@ -165,9 +165,16 @@ def solve_heating_cycle(
         flow, power = compressor_model(speed[index], te, tc, props)
         return flow * (props.enthalpy_suction(te) - props.enthalpy_liquid(tc)), power, flow
 
+    @remember_last
+    def outdoor_duty_scheduled(te, index):  # pass 1's: the fan at its schedule
+        return outdoor_coil(te, 1.0, index)[0]
+
     def residuals(te, tc, fan, index):
         q_evap, power, _ = refrigerant_side(te, tc, index)
-        duty_out = outdoor_coil(te, fan, index)[0]
+        if isinstance(fan, float) and fan == 1.0:  # the same te for the derivative in tc
+            duty_out = outdoor_duty_scheduled(te, index)
+        else:
+            duty_out = outdoor_coil(te, fan, index)[0]
         duty_in = heat_exchanger.condenser_heat(tc, temp_in[index], ua_in[index], air_in[index])
         return (q_evap - duty_out) * 1e-3, (q_evap + power - duty_in) * 1e-3
 
