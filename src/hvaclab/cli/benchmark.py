@@ -163,6 +163,11 @@ def benchmark(
     a period longer than 7 days (a season: --start 06-01 --days 122) adds its month-by-month
     KPIs, weekly savings and season figures.
     """
+    from hvaclab.plant.refrigerant import prefetch
+
+    # A first run's refrigerant tables (the default unit's) are built on another core while
+    # the modules below import and the inputs are read.
+    prefetch()
     from hvaclab import progress
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.bench.config import BenchmarkConfig, load_config

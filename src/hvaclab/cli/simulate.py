@@ -108,6 +108,11 @@ def simulate(
     if list_controllers:  # before the run's imports: the registry alone is quick
         _print_controllers()
         return
+    from hvaclab.plant.refrigerant import prefetch
+
+    # A first run's refrigerant tables (the default unit's) are built on another core while
+    # the modules below import and the inputs are read.
+    prefetch()
     from hvaclab import __version__, io, progress
     from hvaclab.bench.case import run_case
     from hvaclab.bench.kpis import KPI_UNITS, short_cycling

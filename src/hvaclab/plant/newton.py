@@ -67,4 +67,3 @@ def remember_last(function):
         return result
 
     return remembered
-

@@ -30,9 +30,10 @@ from importlib import metadata
 import numpy as np
 
 from hvaclab.errors import ConfigError
+from hvaclab.parallel import fork_map, workers_available
 from hvaclab.plant.heat_pump import CycleParams, HeatPumpParams, solve_cycle
 from hvaclab.plant.heating import solve_heating_cycle
-from hvaclab.plant.refrigerant import cache_dir, source_digest
+from hvaclab.plant.refrigerant import cache_dir, cycle_properties, source_digest
 from hvaclab.psychro import P_STANDARD, hum_ratio_sat
 
 #: Map axes in cooling: (first value, step, number of points).
@@ -249,8 +250,25 @@ def _grid(params: CycleParams, mode: str = "cool"):
 
 
 def _solve_grid(params: CycleParams, pressure: float, mode: str = "cool") -> np.ndarray:
+    """The map's node values, its speeds shared among forked workers on the machine's cores.
+
+    Every node is solved on its own (the iteration is elementwise), so the split changes no
+    value; where ``fork`` is missing the speeds are solved here, in one piece.
+    """
+    # The refrigerant tables first, here: the workers inherit them (each would build its own).
+    cycle_properties(params.refrigerant, params.superheat, params.subcooling)
+    speeds = _grid(params, mode)[2][0]
+    workers = min(workers_available(), speeds)
+    chunks = [rows for rows in np.array_split(np.arange(speeds), workers) if rows.size]
+    parts = fork_map(lambda rows: _solve_speeds(params, pressure, mode, rows), chunks)
+    return np.concatenate(parts, axis=0)
+
+
+def _solve_speeds(params: CycleParams, pressure: float, mode: str, rows: np.ndarray) -> np.ndarray:
+    """Node values at the speeds ``rows`` (indices on the speed axis) of a map."""
     lower, step, shape = _grid(params, mode)
     axes = [lo + st * np.arange(n) for lo, st, n in zip(lower, step, shape, strict=True)]
+    axes[0] = axes[0][rows]
     speed, temp_in, temp_out, fourth = np.meshgrid(*axes, indexing="ij")
     if mode == "cool":
         hum_in = np.minimum(fourth, hum_ratio_sat(temp_in, pressure))

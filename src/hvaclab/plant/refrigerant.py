@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import multiprocessing
 import os
 import threading
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline, RectBivariateSpline
 
 from hvaclab.errors import ConfigError
+from hvaclab.parallel import workers_available
 from hvaclab.psychro import ZERO_CELSIUS
 
 #: Refrigerants hvaclab knows, with CoolProp's name for each. R410A is CoolProp's pseudo-pure
@@ -211,12 +213,61 @@ def _tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.n
     }
 
 
-def _load_or_tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.ndarray]:
+def _table_path(fluid: str, superheat: float, subcooling: float) -> Path:
     key = f"{fluid}|{superheat:.6g}|{subcooling:.6g}|{TABLE_STEP}|{TEMP_EVAP_RANGE}|"
     key += f"{TEMP_COND_RANGE}|{_coolprop_version()}|{_TABLE_SCHEMA}|"
     key += source_digest("plant/refrigerant.py")
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
-    path = cache_dir() / f"refrigerant-{fluid}-{digest}.npz"
+    return cache_dir() / f"refrigerant-{fluid}-{digest}.npz"
+
+
+#: Table builds started by :func:`prefetch`, by cache file: the forked process building it and
+#: the id of the process that started it (the only one that may wait for it).
+_PREFETCH: dict[Path, tuple[multiprocessing.process.BaseProcess, int]] = {}
+
+
+def prefetch(refrigerant: str = "R410A", superheat: float = 5.0, subcooling: float = 5.0) -> bool:
+    """
+    Start building a refrigerant's tables in a forked process, if they are not on disk yet.
+
+    CoolProp's start (it reads every fluid, about 4 s, holding the interpreter's lock) and the
+    tabulation then run on another core while this process imports and reads its inputs;
+    :func:`cycle_properties` waits for that process instead of building the tables again. A
+    command calls it first thing, for the unit it will most likely simulate; where ``fork`` is
+    missing, with one core, or with the tables already cached, it does nothing.
+
+    Parameters
+    ----------
+    refrigerant : {"R410A", "R32"}
+    superheat, subcooling : float
+        As for :func:`cycle_properties`. [K]
+
+    Returns
+    -------
+    bool
+        Whether a build was started.
+    """
+    if refrigerant not in REFRIGERANTS or "fork" not in multiprocessing.get_all_start_methods():
+        return False
+    if workers_available() < 2:
+        return False
+    fluid = REFRIGERANTS[refrigerant]
+    path = _table_path(fluid, float(superheat), float(subcooling))
+    if path.exists() or path in _PREFETCH:
+        return False
+    process = multiprocessing.get_context("fork").Process(
+        target=_load_or_tabulate, args=(fluid, float(superheat), float(subcooling)), daemon=True
+    )
+    process.start()
+    _PREFETCH[path] = (process, os.getpid())
+    return True
+
+
+def _load_or_tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.ndarray]:
+    path = _table_path(fluid, superheat, subcooling)
+    started = _PREFETCH.pop(path, None)
+    if started is not None and started[1] == os.getpid():  # not in a forked worker: its own
+        started[0].join()  # the prefetch builds this file: wait for it, then read it
     try:
         with np.load(path) as stored:
             return {name: stored[name] for name in stored.files}
