@@ -3,27 +3,34 @@ A new user's first commands, timed beside an earlier revision in the same run.
 
 What issue 27 set targets for: ``hvaclab --help`` and ``hvaclab simulate --list`` (at most
 0.5 s), the default ``hvaclab benchmark`` with warm caches (at most 4 s) and with empty ones
-(at most 20 s), and optionally a simulation on a new EPW site (a weather file whose performance
-map is not cached yet; at most 3 s of set-up). Checks out ``REV`` (default ``main``) into a
-temporary git worktree and runs each command alternately with that revision's sources and this
-tree's (the same interpreter and installed packages; only ``PYTHONPATH`` differs), and prints
-the median and the range of each.
+(at most 20 s), and a simulation on a new EPW site (a weather file whose performance map is not
+cached yet; at most 3 s of set-up). Checks out ``REV`` (default ``main``) into a temporary git
+worktree and runs each command alternately with that revision's sources and this tree's (the
+same interpreter and installed packages; only ``PYTHONPATH`` differs), and prints the median and
+the range of each, its CPU time, and the target.
 
 - warm: the commands' caches as a second run finds them (one untimed run first fills them);
-- cold (``--cold``): an empty hvaclab cache (``HVACLAB_CACHE_DIR``: refrigerant tables and
-  performance maps) and an empty numba cache (``NUMBA_CACHE_DIR``: the compiled kernels), new
-  for every run, as on a fresh clone;
-- new site (``--new-site EPW``): ``simulate --speed 0.5`` on 24 h of that file with the
-  refrigerant tables cached but no performance map for the file's site pressure.
+- cold: an empty hvaclab cache (``HVACLAB_CACHE_DIR``: refrigerant tables and performance
+  maps) and an empty numba cache (``NUMBA_CACHE_DIR``: the compiled kernels), new for every
+  run, as on a fresh clone (``--no-cold`` leaves it out);
+- new site: ``simulate --speed 0.5`` on 24 h of an EPW file (``--new-site EPW``; default
+  chicago.epw of the shared weather, ``$HVACLAB_SHARED_WEATHER`` or ``../shared/data/weather``)
+  with the refrigerant tables and the kernels cached but no performance map for the file's site
+  pressure, beside the same command with every cache warm: the difference is the new site's
+  set-up.
 
-Run: ``python benchmarks/bench_first_hour.py [REV] [--repeats N] [--cold]
-[--new-site ../shared/data/weather/chicago.epw]``. On a shared machine, run it when it is
-otherwise idle: the commands of a few hundred milliseconds move with the load.
+Each tree's warm benchmark's energies are printed too (``kpis.json``): a change that should not
+move the results shows that it does not.
+
+Run: ``python benchmarks/bench_first_hour.py [REV] [--repeats N] [--no-cold] [--new-site EPW]``.
+On a shared machine, run it when it is otherwise idle: the commands of a few hundred
+milliseconds move with the load (the CPU times move less).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import statistics
@@ -64,23 +71,41 @@ def _fresh(tmp: Path, name: str) -> dict[str, str]:
     return {"HVACLAB_CACHE_DIR": str(folder / "hvaclab"), "NUMBA_CACHE_DIR": str(folder / "nb")}
 
 
-def _tables_only(tmp: Path, name: str, warm: Path) -> dict[str, str]:
-    """A cache with the refrigerant tables of ``warm`` and no performance map."""
+def _tables_only(tmp: Path, name: str, warm: dict[str, str]) -> dict[str, str]:
+    """A cache with the refrigerant tables of the ``warm`` caches and no performance map.
+
+    The kernels are those ``warm`` compiled (its numba cache): only the map is new.
+    """
     env = _fresh(tmp, name)
     target = Path(env["HVACLAB_CACHE_DIR"])
     target.mkdir(parents=True)
-    for table in warm.glob("refrigerant-*"):
+    for table in Path(warm["HVACLAB_CACHE_DIR"]).glob("refrigerant-*"):
         shutil.copy2(table, target / table.name)
-    env.pop("NUMBA_CACHE_DIR")  # the kernels compiled already: only the map is new
+    env["NUMBA_CACHE_DIR"] = warm["NUMBA_CACHE_DIR"]
     return env
+
+
+def _default_site() -> Path | None:
+    """chicago.epw of the shared weather, if there is one."""
+    shared = os.environ.get("HVACLAB_SHARED_WEATHER")
+    folder = Path(shared) if shared else ROOT.parent / "shared" / "data" / "weather"
+    path = folder / "chicago.epw"
+    return path if path.exists() else None
+
+
+def _energies(out: Path) -> dict[str, float]:
+    """Each controller's electrical energy [kWh] in a benchmark's ``kpis.json``."""
+    controllers = json.loads((out / "kpis.json").read_text())["controllers"]
+    return {cid: k["energy_elec"] for cid, k in controllers.items()}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     parser.add_argument("rev", nargs="?", default="main")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--cold", action="store_true", help="also the empty-cache benchmark")
-    parser.add_argument("--new-site", type=Path, help="an EPW file for the new-site run")
+    parser.add_argument("--no-cold", action="store_true", help="leave out the empty-cache run")
+    parser.add_argument("--new-site", type=Path, default=_default_site(),
+                        help="an EPW file for the new-site run (default chicago.epw)")  # fmt: skip
     args = parser.parse_args()
     load = os.getloadavg()[0]
     print(f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]}, load average {load:.2f}; "
@@ -89,48 +114,67 @@ def main() -> None:
         tmp = Path(folder)
         trees = {args.rev: _worktree(args.rev, tmp / "old"), "this tree": ROOT / "src"}
         warm = {name: _fresh(tmp, f"warm-{i}") for i, name in enumerate(trees)}
-        out = str(tmp / "out")
-        cases: dict[str, tuple[list[str], object]] = {
-            "hvaclab --help": (["--help"], None),
-            "hvaclab simulate --list": (["simulate", "--list"], None),
-            "hvaclab benchmark (warm)": (["benchmark", "--out", out], "warm"),
+        outs = {name: tmp / f"out-{i}" for i, name in enumerate(trees)}
+        bench = ["benchmark", "--out", "{out}"]
+        cases: dict[str, tuple[list[str], str, str]] = {
+            "hvaclab --help": (["--help"], "warm", "0.5 s"),
+            "hvaclab simulate --list": (["simulate", "--list"], "warm", "0.5 s"),
+            "hvaclab benchmark (warm)": (bench, "warm", "4 s"),
         }
-        if args.cold:
-            cases["hvaclab benchmark (empty caches)"] = (["benchmark", "--out", out], "cold")
+        if not args.no_cold:
+            cases["hvaclab benchmark (empty caches)"] = (bench, "cold", "20 s")
         if args.new_site is not None:
             site = ["simulate", "--speed", "0.5", "--weather", str(args.new_site.resolve()),
-                    "--start", "07-15", "--hours", "24", "--out", out]  # fmt: skip
-            cases[f"simulate on a new site ({args.new_site.name})"] = (site, "site")
+                    "--start", "07-15", "--hours", "24", "--out", "{out}"]  # fmt: skip
+            cases[f"simulate on {args.new_site.name} (warm)"] = (site, "warm", "")
+            cases[f"simulate on {args.new_site.name} (new site)"] = (site, "site", "+3 s")
         times: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
         cpus: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
         try:
             for name, src in trees.items():  # fill each tree's warm caches (and bytecode)
-                _time(src, ["benchmark", "--out", out], warm[name])
+                _time(src, ["benchmark", "--out", str(outs[name])], warm[name])
+                if args.new_site is not None:  # and the warm site's map
+                    site_warm = cases[f"simulate on {args.new_site.name} (warm)"][0]
+                    _time(src, [a.format(out=outs[name]) for a in site_warm], warm[name])
             for _ in range(args.repeats):
-                for case, (command, kind) in cases.items():
+                for case, (command, kind, _target) in cases.items():
                     for i, (name, src) in enumerate(trees.items()):
                         env = warm[name]
                         if kind == "cold":
                             env = _fresh(tmp, f"cold-{i}")
                         elif kind == "site":
-                            env = _tables_only(
-                                tmp, f"site-{i}", Path(warm[name]["HVACLAB_CACHE_DIR"])
-                            )
-                        wall, cpu = _time(src, command, env)
+                            env = _tables_only(tmp, f"site-{i}", warm[name])
+                        wall, cpu = _time(src, [a.format(out=outs[name]) for a in command], env)
                         times[case][name].append(wall)
                         cpus[case][name].append(cpu)
+            energies = {name: _energies(outs[name]) for name in trees}
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
                             str(tmp / "old")], capture_output=True)  # fmt: skip
     width = max(len(c) for c in cases)
-    print(f"{'wall median (range); CPU median':{width}}  " + "  ".join(f"{n:>38}" for n in trees))
+    print(f"{'wall median (range); CPU median':{width}}  "
+          + "  ".join(f"{n:>38}" for n in trees) + "  target")  # fmt: skip
     for case, by_tree in times.items():
         cells = [
             f"{statistics.median(t):6.2f} s ({min(t):.2f}-{max(t):.2f}); CPU "
             f"{statistics.median(cpus[case][name]):.2f} s"
             for name, t in by_tree.items()
         ]
-        print(f"{case:{width}}  " + "  ".join(f"{c:>38}" for c in cells))
+        print(f"{case:{width}}  " + "  ".join(f"{c:>38}" for c in cells) + f"  {cases[case][2]}")
+    if args.new_site is not None:
+        new, known = (
+            times[f"simulate on {args.new_site.name} ({k})"] for k in ("new site", "warm")
+        )
+        setup = [statistics.median(new[n]) - statistics.median(known[n]) for n in trees]
+        print(f"{'new site: set-up (new minus warm)':{width}}  "
+              + "  ".join(f"{s:>36.2f} s" for s in setup) + "  3 s")  # fmt: skip
+    print("energy of the warm benchmark [kWh]: " + ", ".join(
+        f"{cid} {' / '.join(f'{energies[n][cid]:.4f}' for n in trees)}"
+        for cid in energies[args.rev]))  # fmt: skip
+    largest = max(
+        abs(energies[args.rev][c] - energies["this tree"][c]) for c in energies[args.rev]
+    )
+    print(f"largest energy difference {largest:.2e} kWh")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 

@@ -29,6 +29,7 @@ from importlib import metadata
 
 import numpy as np
 
+from hvaclab import progress
 from hvaclab.errors import ConfigError
 from hvaclab.parallel import fork_map, workers_available
 from hvaclab.plant.heat_pump import CycleParams, HeatPumpParams, solve_cycle
@@ -353,7 +354,9 @@ def performance_map(
             values = None
     lower, step, shape = _grid(params, mode)
     if values is None or values.shape != (*shape, len(QUANTITIES)):
-        values = _solve_grid(params, pressure, mode)
+        label = f"performance map: the {mode} cycle at {pressure / 1000:.1f} kPa, once"
+        with progress.task(label):
+            values = _solve_grid(params, pressure, mode)
         if use_cache:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline, RectBivariateSpline
 
+from hvaclab import progress
 from hvaclab.errors import ConfigError
 from hvaclab.parallel import workers_available
 from hvaclab.psychro import ZERO_CELSIUS
@@ -267,13 +268,15 @@ def _load_or_tabulate(fluid: str, superheat: float, subcooling: float) -> dict[s
     path = _table_path(fluid, superheat, subcooling)
     started = _PREFETCH.pop(path, None)
     if started is not None and started[1] == os.getpid():  # not in a forked worker: its own
-        started[0].join()  # the prefetch builds this file: wait for it, then read it
+        with progress.task(f"refrigerant tables: {fluid} from CoolProp, once"):
+            started[0].join()  # the prefetch builds this file: wait for it, then read it
     try:
         with np.load(path) as stored:
             return {name: stored[name] for name in stored.files}
     except (OSError, ValueError, KeyError, EOFError):
         pass  # absent or unreadable: rebuild it
-    tables = _tabulate(fluid, superheat, subcooling)
+    with progress.task(f"refrigerant tables: {fluid} from CoolProp, once"):
+        tables = _tabulate(fluid, superheat, subcooling)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp.npz")
