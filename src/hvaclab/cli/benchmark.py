@@ -241,6 +241,7 @@ def benchmark(
                            timeseries_format=ts_format)  # fmt: skip
         early.weather(wx)
         t0 = time.perf_counter()
+        ahead = _compile_ahead(scenario, ids, settings.controllers)
         designs = dict.fromkeys(spec(c).design for c in ids if spec(c).design is not None)
         # What runs, in run_benchmark's order: the bar says which one is running now.
         stages = ["building the plant, identifying the study's models",
@@ -272,6 +273,10 @@ def benchmark(
                     settings=settings.controllers, progress=bar,
                 )  # fmt: skip
         compute = time.perf_counter() - t0
+        if ahead is not None:  # done long before, as a rule; never waited for, never left
+            if ahead.is_alive():
+                ahead.terminate()
+            ahead.join()
         preset = house or ("default" if settings.house == HouseParams() else None)
         with progress.task("benchmark: writing the report, figures and time series"):
             write_benchmark(
@@ -283,6 +288,58 @@ def benchmark(
     wall = time.perf_counter() - started()
     console = _print_benchmark(result, out_dir, wall, max_discomfort, compute)
     fail_if(result.failures, console, "controller(s)")
+
+
+def _compile_ahead(scenario, ids, settings):
+    """
+    On a first run, the classical controllers' compiled loop compiled on another core.
+
+    With numba's cache empty (a fresh clone), compiling the kernels costs seconds each time a
+    run first needs one: the plant's for the identification, the closed loop's for the first
+    classical controller. A forked process runs the classical controllers (the plant built
+    here first: its map is shared) while this one identifies the models and designs the MPCs,
+    and numba's cache hands this process the loop already compiled when its runs come. The
+    runs' results are dropped; nothing else changes. With the cache filled, one core, or no
+    ``fork``, it does nothing.
+
+    Returns
+    -------
+    multiprocessing.Process or None
+        The process, to be joined (or ended) when the runs are done.
+    """
+    import multiprocessing
+
+    from hvaclab.control import spec
+    from hvaclab.parallel import workers_available
+    from hvaclab.plant import kernel
+
+    classical = [cid for cid in ids if spec(cid).design is None]
+    if not (classical and kernel.AVAILABLE and workers_available() >= 2):
+        return None
+    if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover - Linux
+        return None
+    try:  # numba's index of the plant's kernel: absent on a first run
+        if Path(kernel.run_steps._cache._cache_file._index_path).exists():  # type: ignore[attr-defined]
+            return None
+    except AttributeError:  # pragma: no cover - another numba: no compiling ahead
+        return None
+    plant = scenario.plant()  # the performance map built here, where the benchmark finds it
+    process = multiprocessing.get_context("fork").Process(
+        target=_run_classical, args=(scenario, classical, settings, plant), daemon=True
+    )
+    process.start()
+    return process
+
+
+def _run_classical(scenario, ids, settings, plant) -> None:
+    """Run each classical controller once (:func:`_compile_ahead`'s forked process)."""
+    from hvaclab.bench.case import run_case
+
+    for cid in ids:
+        try:
+            run_case(scenario, cid, settings=settings.get(cid), plant=plant)
+        except Exception:  # the benchmark's own run reports any error
+            continue
 
 
 def _with_home(settings, tariff, pv, battery, objective, events, base_load):
