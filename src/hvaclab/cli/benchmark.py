@@ -254,7 +254,11 @@ def benchmark(
             def tick(label):
                 log.info("benchmark: %s done", label)
                 bar.advance()
-                bar.update(f"benchmark: {next(upcoming, 'the KPIs')}")
+                stage = next(upcoming, "the KPIs")
+                bar.update(f"benchmark: {stage}")
+                if ahead is not None and stage.startswith("running "):
+                    # The runs need the loop it compiles: waiting beats compiling it twice.
+                    ahead.join(timeout=30.0)
 
             result = run_benchmark(
                 scenario, ids, settings=settings.controllers, progress=tick, designs=given,
