@@ -7,8 +7,8 @@ at which the compressor's refrigerant flow times the enthalpy differences equals
 coils transfer to and from the air (:mod:`hvaclab.plant.heat_exchanger`). Refrigerant
 properties come from CoolProp (:mod:`hvaclab.plant.refrigerant`), the compressor from
 :mod:`hvaclab.plant.compressor`. The solver is a damped Newton iteration vectorised over any
-number of operating points, so a whole performance map (44 000 points) solves in a fraction of
-a second.
+number of operating points, so a whole performance map (85 000 points) solves in about 2.6 s
+of CPU time.
 
 The time-stepping plant never calls this solver: it interpolates a
 :class:`~hvaclab.plant.performance_map.PerformanceMap` built from it once. The solver reads only

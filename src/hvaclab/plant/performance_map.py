@@ -12,6 +12,16 @@ the cycle solver reads (:class:`~hvaclab.plant.heat_pump.CycleParams`): units th
 in their fans, controls, ramp or time constants share one map. Stepping then costs one
 quadrilinear interpolation (about 6 us in pure Python).
 
+A map is solved at its site's barometric pressure (the weather's mean), not interpolated
+between pressures. At Denver's 83.4 kPa a sea-level map would be off by up to 7 % of the unit's
+full-speed sensible capacity and 44 % of its latent one; interpolating linearly between maps
+solved 10 kPa apart, by up to 0.7 % and 2.2 % (99th percentiles 0.3 % and 1.1 %: the dry-wet
+switch of the coil moves with pressure), as far as the map's own interpolation in its four axes
+is at sea level (0.6 % and 2.2 %), and a grid of pressures would cost a first run several
+solves (``benchmarks/bench_map_pressure.py``). One solve takes about 2.6 s of CPU time for the
+cooling map and 0.45 s for each heating map, split by speed among forked workers on the
+machine's cores (:func:`hvaclab.parallel.fork_map`): a new site costs a second or two.
+
 Grid nodes above saturation (humidity ratios that cannot occur at that air temperature) carry
 the values at saturation. Queries outside the grid are clamped to its edge; the plant reports
 how many steps left the grid.
