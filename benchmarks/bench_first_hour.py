@@ -115,7 +115,7 @@ def main() -> None:
         trees = {args.rev: _worktree(args.rev, tmp / "old"), "this tree": ROOT / "src"}
         warm = {name: _fresh(tmp, f"warm-{i}") for i, name in enumerate(trees)}
         outs = {name: tmp / f"out-{i}" for i, name in enumerate(trees)}
-        bench = ["benchmark", "--out", "{out}"]
+        bench = ["benchmark", "--out", "{out}/benchmark"]
         cases: dict[str, tuple[list[str], str, str]] = {
             "hvaclab --help": (["--help"], "warm", "0.5 s"),
             "hvaclab simulate --list": (["simulate", "--list"], "warm", "0.5 s"),
@@ -125,14 +125,14 @@ def main() -> None:
             cases["hvaclab benchmark (empty caches)"] = (bench, "cold", "20 s")
         if args.new_site is not None:
             site = ["simulate", "--speed", "0.5", "--weather", str(args.new_site.resolve()),
-                    "--start", "07-15", "--hours", "24", "--out", "{out}"]  # fmt: skip
+                    "--start", "07-15", "--hours", "24", "--out", "{out}/simulate"]  # fmt: skip
             cases[f"simulate on {args.new_site.name} (warm)"] = (site, "warm", "")
             cases[f"simulate on {args.new_site.name} (new site)"] = (site, "site", "+3 s")
         times: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
         cpus: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
         try:
             for name, src in trees.items():  # fill each tree's warm caches (and bytecode)
-                _time(src, ["benchmark", "--out", str(outs[name])], warm[name])
+                _time(src, [a.format(out=outs[name]) for a in bench], warm[name])
                 if args.new_site is not None:  # and the warm site's map
                     site_warm = cases[f"simulate on {args.new_site.name} (warm)"][0]
                     _time(src, [a.format(out=outs[name]) for a in site_warm], warm[name])
@@ -147,7 +147,10 @@ def main() -> None:
                         wall, cpu = _time(src, [a.format(out=outs[name]) for a in command], env)
                         times[case][name].append(wall)
                         cpus[case][name].append(cpu)
-            energies = {name: _energies(outs[name]) for name in trees}
+            energies = {name: _energies(outs[name] / "benchmark") for name in trees}
+        except (OSError, KeyError, ValueError) as exc:  # the timings are still worth printing
+            energies = {}
+            print(f"no energies: {exc}")
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
                             str(tmp / "old")], capture_output=True)  # fmt: skip
@@ -168,6 +171,8 @@ def main() -> None:
         setup = [statistics.median(new[n]) - statistics.median(known[n]) for n in trees]
         print(f"{'new site: set-up (new minus warm)':{width}}  "
               + "  ".join(f"{s:>36.2f} s" for s in setup) + "  3 s")  # fmt: skip
+    if not energies:
+        return
     print("energy of the warm benchmark [kWh]: " + ", ".join(
         f"{cid} {' / '.join(f'{energies[n][cid]:.4f}' for n in trees)}"
         for cid in energies[args.rev]))  # fmt: skip
