@@ -111,3 +111,20 @@ def test_prefetch_builds_the_tables_in_another_process(monkeypatch, tmp_path):
     monkeypatch.setenv("HVACLAB_CACHE_DIR", str(tmp_path / "other"))
     assert not rf.prefetch("R410A", 5.0, 5.0)  # one core: nothing to gain
     assert not rf.prefetch("R600", 5.0, 5.0)  # not a refrigerant hvaclab knows
+
+
+def test_the_kernel_compiled_ahead_on_a_stand_in_map_leaves_no_map_behind(monkeypatch):
+    from hvaclab.plant import plant as plant_module
+    from hvaclab.plant import warmup
+
+    stand_in = warmup._stand_in_map(HP)
+    real_grid = pm._grid(HP.cycle, "cool")
+    assert (stand_in.lower, stand_in.step, stand_in.shape) == real_grid
+    assert stand_in.values.shape == (*real_grid[2], len(pm.QUANTITIES))
+    monkeypatch.setattr(pm, "_MEMORY", {})
+    monkeypatch.setattr(warmup, "kernel_cached", lambda: False)
+    original = plant_module.performance_map
+    assert warmup.compile_kernel(HP) is warmup.kernel.AVAILABLE
+    assert plant_module.performance_map is original and not pm._MEMORY
+    monkeypatch.setattr(warmup, "kernel_cached", lambda: True)
+    assert not warmup.compile_kernel(HP)

@@ -233,6 +233,12 @@ def benchmark(
         given[loaded.name] = loaded
     output = open_output(out_dir, "benchmark")  # a folder that cannot be written: an error now
     repeated_year_warning(source, wx)
+    from hvaclab.plant.warmup import compile_kernel, kernel_cached
+
+    # A first run: the plant's kernel compiled while the refrigerant tables are built.
+    first_run = not kernel_cached()
+    if first_run:
+        compile_kernel(settings.heat_pump, settings.house, dt)
 
     with contextlib.closing(output), Background(initializer=start_figure_worker) as pool:
         # Figures and time series are drawn and written by forked workers as their data
@@ -241,7 +247,7 @@ def benchmark(
                            timeseries_format=ts_format)  # fmt: skip
         early.weather(wx)
         t0 = time.perf_counter()
-        ahead = _compile_ahead(scenario, ids, settings.controllers)
+        ahead = _compile_ahead(scenario, ids, settings.controllers) if first_run else None
         designs = dict.fromkeys(spec(c).design for c in ids if spec(c).design is not None)
         # What runs, in run_benchmark's order: the bar says which one is running now.
         stages = ["building the plant, identifying the study's models",
@@ -298,13 +304,13 @@ def _compile_ahead(scenario, ids, settings):
     """
     On a first run, the classical controllers' compiled loop compiled on another core.
 
-    With numba's cache empty (a fresh clone), compiling the kernels costs seconds each time a
-    run first needs one: the plant's for the identification, the closed loop's for the first
-    classical controller. A forked process runs the classical controllers (the plant built
-    here first: its map is shared) while this one identifies the models and designs the MPCs,
-    and numba's cache hands this process the loop already compiled when its runs come. The
-    runs' results are dropped; nothing else changes. With the cache filled, one core, or no
-    ``fork``, it does nothing.
+    With numba's cache empty (a fresh clone; the caller checks), compiling the kernels costs
+    seconds each time a run first needs one: the plant's (compiled ahead while the refrigerant
+    tables are built, :mod:`hvaclab.plant.warmup`), the closed loop's for the first classical
+    controller. A forked process runs the classical controllers (the plant built here first:
+    its map is shared) while this one identifies the models and designs the MPCs, and numba's
+    cache hands this process the loop already compiled when its runs come. The runs' results
+    are dropped; nothing else changes. With one core or no ``fork`` it does nothing.
 
     Returns
     -------
@@ -321,11 +327,6 @@ def _compile_ahead(scenario, ids, settings):
     if not (classical and kernel.AVAILABLE and workers_available() >= 2):
         return None
     if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover - Linux
-        return None
-    try:  # numba's index of the plant's kernel: absent on a first run
-        if Path(kernel.run_steps._cache._cache_file._index_path).exists():  # type: ignore[attr-defined]
-            return None
-    except AttributeError:  # pragma: no cover - another numba: no compiling ahead
         return None
     plant = scenario.plant()  # the performance map built here, where the benchmark finds it
     process = multiprocessing.get_context("fork").Process(
