@@ -338,7 +338,11 @@ def _compile_ahead(scenario, ids, settings):
 
 def _run_classical(scenario, ids, settings, plant) -> None:
     """Run each classical controller once (:func:`_compile_ahead`'s forked process)."""
+    import signal
+
     from hvaclab.bench.case import run_case
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the command's: it ends this process
 
     for cid in ids:
         try:

@@ -28,6 +28,7 @@ import functools
 import hashlib
 import multiprocessing
 import os
+import signal
 import threading
 from dataclasses import dataclass
 from importlib import metadata
@@ -257,11 +258,17 @@ def prefetch(refrigerant: str = "R410A", superheat: float = 5.0, subcooling: flo
     if path.exists() or path in _PREFETCH:
         return False
     process = multiprocessing.get_context("fork").Process(
-        target=_load_or_tabulate, args=(fluid, float(superheat), float(subcooling)), daemon=True
+        target=_build_ahead, args=(fluid, float(superheat), float(subcooling)), daemon=True
     )
     process.start()
     _PREFETCH[path] = (process, os.getpid())
     return True
+
+
+def _build_ahead(fluid: str, superheat: float, subcooling: float) -> None:
+    """:func:`prefetch`'s process: the tables built and stored, Ctrl-C left to the command."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the command exits; it ends this process
+    _load_or_tabulate(fluid, superheat, subcooling)
 
 
 def _load_or_tabulate(fluid: str, superheat: float, subcooling: float) -> dict[str, np.ndarray]:
