@@ -163,6 +163,11 @@ def benchmark(
     a period longer than 7 days (a season: --start 06-01 --days 122) adds its month-by-month
     KPIs, weekly savings and season figures.
     """
+    from hvaclab.plant.refrigerant import prefetch
+
+    # A first run's refrigerant tables (the default unit's) are built on another core while
+    # the modules below import and the inputs are read.
+    prefetch()
     from hvaclab import progress
     from hvaclab.bench.benchmark import run_benchmark
     from hvaclab.bench.config import BenchmarkConfig, load_config
@@ -228,6 +233,12 @@ def benchmark(
         given[loaded.name] = loaded
     output = open_output(out_dir, "benchmark")  # a folder that cannot be written: an error now
     repeated_year_warning(source, wx)
+    from hvaclab.plant.warmup import compile_kernel, kernel_cached
+
+    # A first run: the plant's kernel compiled while the refrigerant tables are built.
+    first_run = not kernel_cached()
+    if first_run:
+        compile_kernel(settings.heat_pump, settings.house, dt)
 
     with contextlib.closing(output), Background(initializer=start_figure_worker) as pool:
         # Figures and time series are drawn and written by forked workers as their data
@@ -236,6 +247,7 @@ def benchmark(
                            timeseries_format=ts_format)  # fmt: skip
         early.weather(wx)
         t0 = time.perf_counter()
+        ahead = _compile_ahead(scenario, ids, settings.controllers) if first_run else None
         designs = dict.fromkeys(spec(c).design for c in ids if spec(c).design is not None)
         # What runs, in run_benchmark's order: the bar says which one is running now.
         stages = ["building the plant, identifying the study's models",
@@ -248,7 +260,11 @@ def benchmark(
             def tick(label):
                 log.info("benchmark: %s done", label)
                 bar.advance()
-                bar.update(f"benchmark: {next(upcoming, 'the KPIs')}")
+                stage = next(upcoming, "the KPIs")
+                bar.update(f"benchmark: {stage}")
+                if ahead is not None and stage.startswith("running "):
+                    # The runs need the loop it compiles: waiting beats compiling it twice.
+                    ahead.join(timeout=30.0)
 
             result = run_benchmark(
                 scenario, ids, settings=settings.controllers, progress=tick, designs=given,
@@ -267,6 +283,10 @@ def benchmark(
                     settings=settings.controllers, progress=bar,
                 )  # fmt: skip
         compute = time.perf_counter() - t0
+        if ahead is not None:  # done long before, as a rule; never waited for, never left
+            if ahead.is_alive():
+                ahead.terminate()
+            ahead.join()
         preset = house or ("default" if settings.house == HouseParams() else None)
         with progress.task("benchmark: writing the report, figures and time series"):
             write_benchmark(
@@ -278,6 +298,57 @@ def benchmark(
     wall = time.perf_counter() - started()
     console = _print_benchmark(result, out_dir, wall, max_discomfort, compute)
     fail_if(result.failures, console, "controller(s)")
+
+
+def _compile_ahead(scenario, ids, settings):
+    """
+    On a first run, the classical controllers' compiled loop compiled on another core.
+
+    With numba's cache empty (a fresh clone; the caller checks), compiling the kernels costs
+    seconds each time a run first needs one: the plant's (compiled ahead while the refrigerant
+    tables are built, :mod:`hvaclab.plant.warmup`), the closed loop's for the first classical
+    controller. A forked process runs the classical controllers (the plant built here first:
+    its map is shared) while this one identifies the models and designs the MPCs, and numba's
+    cache hands this process the loop already compiled when its runs come. The runs' results
+    are dropped; nothing else changes. With one core or no ``fork`` it does nothing.
+
+    Returns
+    -------
+    multiprocessing.Process or None
+        The process, to be joined (or ended) when the runs are done.
+    """
+    import multiprocessing
+
+    from hvaclab.control import spec
+    from hvaclab.parallel import workers_available
+    from hvaclab.plant import kernel
+
+    classical = [cid for cid in ids if spec(cid).design is None]
+    if not (classical and kernel.AVAILABLE and workers_available() >= 2):
+        return None
+    if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover - Linux
+        return None
+    plant = scenario.plant()  # the performance map built here, where the benchmark finds it
+    process = multiprocessing.get_context("fork").Process(
+        target=_run_classical, args=(scenario, classical, settings, plant), daemon=True
+    )
+    process.start()
+    return process
+
+
+def _run_classical(scenario, ids, settings, plant) -> None:
+    """Run each classical controller once (:func:`_compile_ahead`'s forked process)."""
+    import signal
+
+    from hvaclab.bench.case import run_case
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the command's: it ends this process
+
+    for cid in ids:
+        try:
+            run_case(scenario, cid, settings=settings.get(cid), plant=plant)
+        except Exception:  # the benchmark's own run reports any error
+            continue
 
 
 def _with_home(settings, tariff, pv, battery, objective, events, base_load):

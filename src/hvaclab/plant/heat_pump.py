@@ -7,8 +7,8 @@ at which the compressor's refrigerant flow times the enthalpy differences equals
 coils transfer to and from the air (:mod:`hvaclab.plant.heat_exchanger`). Refrigerant
 properties come from CoolProp (:mod:`hvaclab.plant.refrigerant`), the compressor from
 :mod:`hvaclab.plant.compressor`. The solver is a damped Newton iteration vectorised over any
-number of operating points, so a whole performance map (44 000 points) solves in a fraction of
-a second.
+number of operating points, so a whole performance map (85 000 points) solves in about 2.6 s
+of CPU time.
 
 The time-stepping plant never calls this solver: it interpolates a
 :class:`~hvaclab.plant.performance_map.PerformanceMap` built from it once. The solver reads only
@@ -25,7 +25,7 @@ import numpy as np
 
 from hvaclab.errors import ConfigError, SolverError
 from hvaclab.plant import compressor, heat_exchanger
-from hvaclab.plant.newton import newton2
+from hvaclab.plant.newton import newton2, remember_last
 from hvaclab.plant.refrigerant import REFRIGERANTS, cycle_properties
 from hvaclab.psychro import P_STANDARD, density_dry_air
 
@@ -561,7 +561,7 @@ def solve_cycle(
     :math:`\dot m (h_1 - h_4) + P_{comp} = \dot Q_{c,air}(T_c)` with
     :math:`\dot m = \eta_v \rho_1 V_d N` and
     :math:`P_{comp} = \dot m (h_{2s} - h_1) / (\eta_{is} \eta_{motor})`. The Jacobian is taken
-    by central differences; steps are limited to 4 K.
+    by forward differences; steps are limited to 4 K.
     """
     props = cycle_properties(params.refrigerant, params.superheat, params.subcooling)
     speed, temp_in, hum_in, temp_out = np.broadcast_arrays(
@@ -583,11 +583,16 @@ def solve_cycle(
 
     compressor_model = compressor if compressor is not None else physical_compressor(params)
 
-    def residuals(te, tc, fan_out, index):
-        q_evap, power, _, _ = refrigerant_side_at(te, tc, index)
+    @remember_last
+    def evaporator_duty(te, index):
         sens, lat, _ = heat_exchanger.evaporator_heat(
             te, temp_in[index], hum_in[index], ua_in[index], air_in[index], pressure
         )
+        return sens, lat
+
+    def residuals(te, tc, fan_out, index):
+        q_evap, power, _, _ = refrigerant_side_at(te, tc, index)
+        sens, lat = evaporator_duty(te, index)  # the same te for the derivative in tc
         ua = ua_out[index] * fan_out**heat_exchanger.UA_FLOW_EXPONENT
         rej = heat_exchanger.condenser_heat(tc, temp_out[index], ua, air_out[index] * fan_out)
         scale = 1e-3  # work in kW so the Jacobian is well scaled

@@ -12,6 +12,16 @@ the cycle solver reads (:class:`~hvaclab.plant.heat_pump.CycleParams`): units th
 in their fans, controls, ramp or time constants share one map. Stepping then costs one
 quadrilinear interpolation (about 6 us in pure Python).
 
+A map is solved at its site's barometric pressure (the weather's mean), not interpolated
+between pressures. At Denver's 83.4 kPa a sea-level map would be off by up to 7 % of the unit's
+full-speed sensible capacity and 44 % of its latent one; interpolating linearly between maps
+solved 10 kPa apart, by up to 0.7 % and 2.2 % (99th percentiles 0.3 % and 1.1 %: the dry-wet
+switch of the coil moves with pressure), as far as the map's own interpolation in its four axes
+is at sea level (0.6 % and 2.2 %), and a grid of pressures would cost a first run several
+solves (``benchmarks/bench_map_pressure.py``). One solve takes about 2.6 s of CPU time for the
+cooling map and 0.45 s for each heating map, split by speed among forked workers on the
+machine's cores (:func:`hvaclab.parallel.fork_map`): a new site costs a second or two.
+
 Grid nodes above saturation (humidity ratios that cannot occur at that air temperature) carry
 the values at saturation. Queries outside the grid are clamped to its edge; the plant reports
 how many steps left the grid.
@@ -29,10 +39,12 @@ from importlib import metadata
 
 import numpy as np
 
+from hvaclab import progress
 from hvaclab.errors import ConfigError
+from hvaclab.parallel import fork_map, workers_available
 from hvaclab.plant.heat_pump import CycleParams, HeatPumpParams, solve_cycle
 from hvaclab.plant.heating import solve_heating_cycle
-from hvaclab.plant.refrigerant import cache_dir, source_digest
+from hvaclab.plant.refrigerant import cache_dir, cycle_properties, source_digest
 from hvaclab.psychro import P_STANDARD, hum_ratio_sat
 
 #: Map axes in cooling: (first value, step, number of points).
@@ -249,8 +261,25 @@ def _grid(params: CycleParams, mode: str = "cool"):
 
 
 def _solve_grid(params: CycleParams, pressure: float, mode: str = "cool") -> np.ndarray:
+    """The map's node values, its speeds shared among forked workers on the machine's cores.
+
+    Every node is solved on its own (the iteration is elementwise), so the split changes no
+    value; where ``fork`` is missing the speeds are solved here, in one piece.
+    """
+    # The refrigerant tables first, here: the workers inherit them (each would build its own).
+    cycle_properties(params.refrigerant, params.superheat, params.subcooling)
+    speeds = _grid(params, mode)[2][0]
+    workers = min(workers_available(), speeds)
+    chunks = [rows for rows in np.array_split(np.arange(speeds), workers) if rows.size]
+    parts = fork_map(lambda rows: _solve_speeds(params, pressure, mode, rows), chunks)
+    return np.concatenate(parts, axis=0)
+
+
+def _solve_speeds(params: CycleParams, pressure: float, mode: str, rows: np.ndarray) -> np.ndarray:
+    """Node values at the speeds ``rows`` (indices on the speed axis) of a map."""
     lower, step, shape = _grid(params, mode)
     axes = [lo + st * np.arange(n) for lo, st, n in zip(lower, step, shape, strict=True)]
+    axes[0] = axes[0][rows]
     speed, temp_in, temp_out, fourth = np.meshgrid(*axes, indexing="ij")
     if mode == "cool":
         hum_in = np.minimum(fourth, hum_ratio_sat(temp_in, pressure))
@@ -335,7 +364,9 @@ def performance_map(
             values = None
     lower, step, shape = _grid(params, mode)
     if values is None or values.shape != (*shape, len(QUANTITIES)):
-        values = _solve_grid(params, pressure, mode)
+        label = f"performance map: the {mode} cycle at {pressure / 1000:.1f} kPa, once"
+        with progress.task(label):
+            values = _solve_grid(params, pressure, mode)
         if use_cache:
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
