@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pandas as pd
 
 from hvaclab.bench.season import resample
@@ -62,9 +63,10 @@ class LongRunParts:
         per = round(check_resample(resample_step, dt) / dt)
         self.dt, self.resample_step = dt, resample_step
         self.steps = max(1, round(part_seconds / dt / per)) * per
-        self._kept: list[pd.DataFrame] = []
+        self._kept: dict[str, np.ndarray] = {}  # the KPI columns of the whole period, filled
         self._small: list[pd.DataFrame] = []
         self._grid_exits = 0
+        self._stop = 0
         self._last: PlantResult | None = None
         self.resampled: PlantResult | None = None
 
@@ -73,7 +75,12 @@ class LongRunParts:
         part = plant.result(steps=(first, stop))
         ts = part.timeseries
         self._small.append(resample(ts, self.dt, self.resample_step))
-        self._kept.append(ts[list(KPI_COLUMNS)].copy())
+        if not self._kept:  # the whole period's columns at once: no copy to put parts together
+            self._kept = {name: np.empty(plant.n_steps, dtype=ts[name].dtype)
+                          for name in KPI_COLUMNS}  # fmt: skip
+        for name, values in self._kept.items():
+            values[first:stop] = ts[name].to_numpy()
+        self._stop = stop
         self._grid_exits += part.grid_exits
         self._last = dataclasses.replace(part, timeseries=ts.iloc[:0])  # its final state
 
@@ -82,11 +89,12 @@ class LongRunParts:
         if self._last is None:
             raise ConfigError("a run in parts ended before its first part")
         last, kept, small = self._last, self._kept, self._small
-        self._kept, self._small = [], []
-        whole = dataclasses.replace(
-            last, timeseries=pd.concat(kept) if len(kept) > 1 else kept[0],
-            grid_exits=self._grid_exits,
-        )  # fmt: skip
+        self._kept, self._small = {}, []
+        n = self._stop
+        index = pd.Index(np.arange(n) * self.dt, name="time")
+        frame = pd.DataFrame({name: values[:n] for name, values in kept.items()}, index=index,
+                             copy=False)  # fmt: skip
+        whole = dataclasses.replace(last, timeseries=frame, grid_exits=self._grid_exits)
         del kept
         self.resampled = dataclasses.replace(
             whole, timeseries=pd.concat(small) if len(small) > 1 else small[0],
