@@ -355,7 +355,6 @@ def main(argv: list[str] | None = None) -> int:
     if not args:
         args = ["--help"]
     _one_blas_thread()
-    _fixed_mmap_threshold()
     RUN.update(command_line=shlex.join(["hvaclab", *args]), started=time.perf_counter())
     try:
         with _quiet_libraries(), progress.session():
@@ -390,37 +389,6 @@ def _one_blas_thread() -> None:
         return
     for name in _BLAS_THREADS:
         os.environ.setdefault(name, "1")
-
-
-#: glibc's ``M_MMAP_THRESHOLD`` option of ``mallopt`` (malloc.h).
-_M_MMAP_THRESHOLD = -3
-#: Allocations from this size on get their own pages, returned when freed: a year's columns
-#: (25 MB); smaller ones come from the heap, without a system call each. [bytes]
-MMAP_THRESHOLD = 16 << 20
-
-
-def _fixed_mmap_threshold() -> None:
-    """
-    Large arrays in their own pages, whatever was freed before (glibc only; unless set).
-
-    glibc raises its threshold for that to the size of each mapped block freed, up to 32 MB;
-    a long run's step-sized arrays (25 MB a column for a year at 10 s) then came from the heap,
-    whose freed gaps the process keeps: a year's benchmark on chicago.epw held 0.13 GiB more at
-    its peak (1.85 GiB for its processes, against 1.72 GiB at 16 MiB and 1.63 GiB at 1 MiB, whose
-    system calls cost a fifth more CPU). A threshold set once stays fixed (``mallopt(3)``);
-    ``MALLOC_MMAP_THRESHOLD_`` in the environment chooses another.
-    """
-    import ctypes
-    import os
-
-    if not sys.platform.startswith("linux") or "MALLOC_MMAP_THRESHOLD_" in os.environ:
-        return
-    try:
-        libc = ctypes.CDLL(None)
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):  # not glibc (musl has no mallopt): nothing to fix
-        return
-    mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
 
 
 def _invoke(args: list[str]) -> int:
