@@ -476,10 +476,9 @@ def run_benchmark(
     # controller can prevent, which the ranking does not count against it.
     # A long run is taken in parts (bench.parts): its KPI columns at the plant step, the rest
     # resampled as it runs, never the whole period's series at the plant step.
-    in_parts = long_run and resample_step is not None
-    if in_parts:
-        assert resample_step is not None  # (in_parts)
-        free_parts = LongRunParts(plant.dt, resample_step)
+    parts_step = resample_step if long_run else None  # the resampling step of a run in parts
+    if parts_step is not None:
+        free_parts = LongRunParts(plant.dt, parts_step)
         free = kpis(open_loop_in_parts(plant, 0.0, free_parts).since(warmup_s).timeseries,
                     plant.dt, band)  # fmt: skip
         assert free_parts.resampled is not None
@@ -498,7 +497,7 @@ def run_benchmark(
         name = spec(cid).design
         # A run that heats builds from the cached designs of each mode (build() finds them).
         design = done.get(name) if name is not None and not year_round else None
-        parts = LongRunParts(plant.dt, resample_step) if resample_step and in_parts else None
+        parts = LongRunParts(plant.dt, parts_step) if parts_step is not None else None
         try:
             case = run_case(scenario, cid, settings=own.get(cid), plant=plant, design=design,
                             provider=provider, parts=parts)  # fmt: skip

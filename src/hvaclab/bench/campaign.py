@@ -315,19 +315,17 @@ class _Parser:
         return text
 
     def pv(self, value, where: str) -> str:
-        text = self._spelling(value, "pv", where)
-        if text:
-            try:
-                parse_pv(text)
-            except ConfigError as exc:
-                raise ConfigError(f"{where}: {exc}") from None
-        return text
+        return self._checked(value, "pv", where, parse_pv)
 
     def battery(self, value, where: str) -> str:
-        text = self._spelling(value, "battery", where)
+        return self._checked(value, "battery", where, parse_battery)
+
+    def _checked(self, value, name: str, where: str, parse) -> str:
+        """A home axis's spelling (empty: none), checked by its command-line parser."""
+        text = self._spelling(value, name, where)
         if text:
             try:
-                parse_battery(text)
+                parse(text)
             except ConfigError as exc:
                 raise ConfigError(f"{where}: {exc}") from None
         return text
