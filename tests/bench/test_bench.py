@@ -316,3 +316,33 @@ def test_files_started_during_the_run_equal_those_written_after(fmt, resample, t
     for name in names:
         assert (tmp_path / "early" / name).read_bytes() == (tmp_path / "after" / name).read_bytes()
     assert not (tmp_path / "elsewhere").exists()
+
+
+def test_a_rerun_reads_its_designs_from_the_store_with_the_same_results(tmp_path):
+    """With the design store (what ``hvaclab benchmark`` uses), a second benchmark on the same
+    plant reads the study's identification and the designs back, and every KPI is the same."""
+    from hvaclab import Scenario
+    from hvaclab.bench.benchmark import run_benchmark
+    from hvaclab.design import clear_design_cache, store
+    from hvaclab.weather import tirana_2023_07
+
+    scenario = Scenario(tirana_2023_07().select(None, 12.0), warmup_hours=6.0)
+    ids = ["on-off", "mpc", "mpc-economic"]
+    results = []
+    for _ in range(2):
+        clear_design_cache()  # a new command: nothing in this process's cache
+        with store.using(tmp_path):
+            results.append(run_benchmark(scenario, controllers=ids))
+    first, second = results
+    assert first.identification_stored is None
+    assert second.identification_stored is not None
+    assert "read from the design store" in second.identification_note()
+    assert all(d.stored is None for d in first.designs.values())
+    assert all(d.stored for d in second.designs.values())
+    assert second.identification.selected == first.identification.selected
+    for cid in ids:
+        a, b = first.kpis[cid].to_dict(), second.kpis[cid].to_dict()
+        for key in a:
+            if key.startswith("solve_time"):
+                continue  # wall-clock timings differ by nature
+            assert b[key] == pytest.approx(a[key], rel=0, abs=0, nan_ok=True), key

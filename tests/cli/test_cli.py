@@ -183,6 +183,27 @@ def test_help_and_the_list_load_no_command_s_libraries(args, shows):
     assert "seven" not in done.stdout
 
 
+def test_the_console_script_ends_the_process_with_the_command_s_status():
+    # hvaclab.cli.console (the console script, python -m hvaclab.cli) skips the interpreter's
+    # teardown but not the exit handlers, and what the command printed reaches a pipe whole.
+    code = (
+        "import atexit, sys\n"
+        "atexit.register(lambda: print('exit handler ran', flush=True))\n"
+        "from hvaclab.cli import console\n"
+        "console()\n"
+        "print('not reached')\n"
+    )
+    for args, status in ((["simulate", "--list"], 0), (["simulate", "--hours", "-1"], 2)):
+        done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
+                              text=True)  # fmt: skip
+        assert done.returncode == status, done.stderr
+        assert done.stdout.rstrip().endswith("exit handler ran")
+        assert "not reached" not in done.stdout
+    assert done.stderr.startswith("error: ")  # the bad input's one line
+    module = [sys.executable, "-m", "hvaclab.cli", "simulate", "--list"]
+    assert "mpc-economic" in subprocess.run(module, capture_output=True, text=True).stdout
+
+
 def test_every_command_shares_the_one_exit_contract():
     # The statuses are defined once (hvaclab.cli.common), the hardware commands included.
     import ast

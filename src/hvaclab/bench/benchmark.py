@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import pandas as pd
@@ -27,10 +28,11 @@ from hvaclab.bench.ranking import ACCEPTABLE_DISCOMFORT, comfort_limit, recommen
 from hvaclab.comfort import ComfortBand
 from hvaclab.control import reference_id, registered, spec, specs
 from hvaclab.control.registry import check_settings
-from hvaclab.design import Design, cached_design, identification, plant_fingerprint
+from hvaclab.design import Design, cached_design, identification, plant_fingerprint, store
 from hvaclab.design.builder import design_jobs, is_year_round, remember
 from hvaclab.design.experiments import MAX_HOURS as EXPERIMENT_MAX_HOURS
 from hvaclab.design.experiments import MIN_HOURS as DESIGN_MIN_HOURS
+from hvaclab.design.experiments import STUDY_SIGNAL
 from hvaclab.design.records import design_key
 from hvaclab.errors import ConfigError
 from hvaclab.home.home import Home
@@ -115,6 +117,9 @@ class BenchmarkResult:
     home_kpis: dict[str, HomeKpis] = field(default_factory=dict)
     """The home's KPIs per controller id (the bill, CO2, grid exchange, self-consumption),
     when the scenario has a home (:attr:`Scenario.home`)."""
+    identification_stored: str | None = None
+    """The file of the design store the study's identification was read from (an earlier
+    command's on this plant, by the same code: :mod:`hvaclab.design.store`); None: run here."""
 
     @property
     def home(self) -> Home | None:
@@ -147,6 +152,8 @@ class BenchmarkResult:
         text += f"plant's {period:g} h" if data >= period else f"plant's first {data:g} h"
         if self.warmup_hours:
             text += f" after its {self.warmup_hours:g} h warm-up (run, not recorded)"
+        if self.identification_stored is not None:
+            text += ", read from the design store"
         scenario = self.scenario
         default = Scenario(warmup_hours=scenario.warmup_hours)
         if scenario.plant_fingerprint() == default.plant_fingerprint() and self.warmup_hours:
@@ -439,13 +446,18 @@ def run_benchmark(
 
     def design_one(job: tuple[str, tuple[str, ...] | None] | None) -> tuple[Any, Exception | None]:
         try:
-            if job is None:
-                return identification(plant, warmup=warmup_s), None
+            if job is None:  # kept in the design store when one is in use
+                return store.fetch_or_make(
+                    "identification", f"{STUDY_SIGNAL}-warmup{warmup_s:g}",
+                    plant_fingerprint(plant)["hash"],
+                    lambda: identification(plant, warmup=warmup_s),
+                ), None  # fmt: skip
             return cached_design(job[0], plant, modes=job[1]), None
         except Exception as exc:
             return None, exc
 
     study: IdentificationResult | None = None
+    stored: Path | None = None
     done = dict(given)
     failures: dict[str, str] = {}
     design_errors: dict[str, str] = {}
@@ -459,10 +471,10 @@ def run_benchmark(
         if job is None:
             if error is not None:
                 raise error  # as it would have been raised here
-            study = value
+            study, stored = value
             if on_study is not None:
-                on_study(value)
-            tick("identification (study)")
+                on_study(study)
+            tick("identification (study)" + (", from the design store" if stored else ""))
             continue
         key = design_key(*job)
         if error is not None:
@@ -470,7 +482,7 @@ def run_benchmark(
         else:
             done[key] = value
             remember(value)  # a forked worker's design, for build() here
-            tick(f"design ({key})")
+            tick(f"design ({key})" + (", from the design store" if value.stored else ""))
 
     # The house without cooling (warm-up included): the cold discomfort no cooling-only
     # controller can prevent, which the ranking does not count against it.
@@ -572,7 +584,7 @@ def run_benchmark(
         plant=plant_fingerprint(plant), end_states=ends, failures=failures,
         controller_settings=used, monthly=months, weekly=weeks, resample_step=resample_step,
         free_floating=free, free_floating_run=free_run, runout_weather=runouts.weather_source,
-        home_kpis=homes,
+        home_kpis=homes, identification_stored=str(stored) if stored is not None else None,
     )  # fmt: skip
 
 

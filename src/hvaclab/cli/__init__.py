@@ -35,10 +35,19 @@ from hvaclab.cli.common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     app,
+    console,
     main,
 )
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILURES", "EXIT_INTERRUPTED", "EXIT_OK", "app", "main"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_FAILURES",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "app",
+    "console",
+    "main",
+]
 
 # In the order of `hvaclab --help`; emulate, run, analyze: the virtual plant as a Modbus
 # device, controllers on units, their logs.

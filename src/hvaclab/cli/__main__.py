@@ -1,8 +1,6 @@
-"""``python -m hvaclab.cli``: the ``hvaclab`` command line (:func:`hvaclab.cli.main`)."""
+"""``python -m hvaclab.cli``: the ``hvaclab`` command line (:func:`hvaclab.cli.console`)."""
 
-import sys
-
-from hvaclab.cli import main
+from hvaclab.cli import console
 
 if __name__ == "__main__":  # not when a documentation build imports every module
-    sys.exit(main())
+    console()

@@ -176,6 +176,7 @@ def benchmark(
     from hvaclab.control import spec
     from hvaclab.control.changeover import check_modes
     from hvaclab.control.registry import check_settings
+    from hvaclab.design import store
     from hvaclab.parallel import Background
     from hvaclab.plant.house import HouseParams, house_preset
     from hvaclab.ranges import check_resample, check_step, check_warmup
@@ -240,7 +241,11 @@ def benchmark(
     if first_run:
         compile_kernel(settings.heat_pump, settings.house, dt)
 
-    with contextlib.closing(output), Background(initializer=start_figure_worker) as pool:
+    # matplotlib imported here, before the figure worker forks: it inherits it, and this
+    # process draws too at the end (the comparison, the last of the worker's queue).
+    start_figure_worker()
+    with (contextlib.closing(output), store.using(),
+          Background(initializer=start_figure_worker) as pool):  # fmt: skip
         # Figures and time series are drawn and written by forked workers as their data
         # come, while the next design or controller runs here.
         early = EarlyFiles(output.staging, pool, band=settings.band, warmup_hours=warmup,
@@ -473,10 +478,12 @@ def _print_benchmark(result, out_dir: Path, wall: float, max_discomfort: float, 
             Text(f"{name}: {verdict['recommended'] or 'none'} recommended (least energy with "
                  f"discomfort <= {verdict['limit']:.3g} K h over {verdict['days']:.3g} days)")
         )  # fmt: skip
-    designed = ", ".join(
-        f"{name} ({'on this plant' if rec['designed_on_simulated_plant'] else rec['source']})"
-        for name, rec in result.models().items()
-    )
+
+    def origin(rec):
+        where = "on this plant" if rec["designed_on_simulated_plant"] else rec["source"]
+        return where + (", read from the design store" if rec.get("stored") else "")
+
+    designed = ", ".join(f"{name} ({origin(rec)})" for name, rec in result.models().items())
     if designed:
         console.print(Text(f"models: {designed}"))
     if result.home_kpis:

@@ -368,6 +368,32 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
+def console() -> None:
+    """
+    The ``hvaclab`` console script (and ``python -m hvaclab.cli``): :func:`main`, then exit.
+
+    The process ends as soon as the command has: the exit handlers run (logging flushed, worker
+    processes joined, temporary folders removed) and the output streams are flushed, but the
+    interpreter is not torn down module by module, which took 0.4-0.6 s after a benchmark (the
+    C libraries' and the modules' finalisation; nothing of it is the command's work). Where
+    the exit handlers cannot be run this way, a normal exit.
+    """
+    import atexit
+    import os
+
+    status = main()
+    run_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if run_handlers is None:  # pragma: no cover - every CPython since 2.x has it
+        sys.exit(status)
+    run_handlers()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can reach it anyway
+            pass
+    os._exit(status)
+
+
 #: Thread counts of the linear-algebra libraries in a command's process (unless set already).
 _BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
 

@@ -118,6 +118,7 @@ def simulate(
     from hvaclab.bench.kpis import KPI_UNITS, short_cycling
     from hvaclab.bench.provenance import model_order, provenance
     from hvaclab.comfort import comfort_definition, default_band
+    from hvaclab.design import store
     from hvaclab.errors import CommandError
     from hvaclab.plant.plant import check_command
     from hvaclab.ranges import check_step
@@ -172,7 +173,8 @@ def simulate(
         if controller is not None
         else f"simulate: the plant open loop, {hours_run:g} h"
     )
-    with contextlib.closing(output), progress.task(doing):
+    # Designs kept on disk (hvaclab.design.store): the benchmark's on the same plant serve here.
+    with contextlib.closing(output), store.using(), progress.task(doing):
         t0 = time.perf_counter()
         plant = scenario.plant()
         log.info("simulate: %g h at %g s steps started", hours_run, dt)

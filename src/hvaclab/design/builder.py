@@ -10,6 +10,7 @@ all build their controllers here.
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping
@@ -26,6 +27,7 @@ from hvaclab.control.changeover import (
 )
 from hvaclab.control.registry import check_settings, make, spec
 from hvaclab.control.yearround import YearRound
+from hvaclab.design import store
 from hvaclab.design.records import JOINT_DESIGNS, Design, design, design_key
 from hvaclab.errors import ConfigError
 from hvaclab.home.objective import Objective
@@ -59,7 +61,9 @@ def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = No
     The design ``name`` on ``plant``, from this process's cache or run now and kept.
 
     It comes from the cache when a plant with the same fingerprint (house, unit, weather data and
-    period, step) was designed on before, for the same modes.
+    period, step) was designed on before, for the same modes: in this process, or by an earlier
+    command while a design store is in use (:func:`hvaclab.design.store.using`; the design's
+    :attr:`~hvaclab.design.records.Design.stored` then names its file).
 
     Parameters
     ----------
@@ -81,9 +85,15 @@ def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = No
         if found is not None:
             _CACHE.move_to_end(key)
             return found
+    kept = store.fetch("design", key[0], key[1])  # an earlier command's (design.store)
+    if kept is not None:
+        made = dataclasses.replace(kept[0], stored=str(kept[1]))
+        remember(made)
+        return made
     hours = plant.weather.duration / SECONDS_PER_HOUR
     with progress.task(f"designing {name} on the plant ({hours:g} h of weather)"):
         made = design(name, plant, modes=modes)  # outside the lock: a design takes seconds
+    store.keep("design", key[0], key[1], made)
     remember(made)
     return made
 

@@ -75,6 +75,10 @@ class Design:
     mode: a run that only cools); one mode, on the plant over that mode's season window; both,
     one design over both windows (:data:`JOINT_DESIGNS`). A per-mode controller's design
     holds one result per mode (a dict by mode)."""
+    stored: str | None = None
+    """The file of the design store it was read from (:mod:`hvaclab.design.store`: made by an
+    earlier command on a plant with the same fingerprint, by the same code); None: made by
+    this process. Its :attr:`wall_time_s` is then the time it took when it was made."""
 
     @property
     def key(self) -> str:
@@ -90,6 +94,8 @@ class Design:
                                "designed_on": self.plant}  # fmt: skip
         if self.modes is not None:
             out["modes"] = list(self.modes)
+        if self.stored is not None:
+            out["stored"] = self.stored
         if isinstance(self.result, EconomicModels):
             out["fit_test_pct"] = self.result.fit_test_pct
         if simulated is not None:

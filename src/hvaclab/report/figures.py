@@ -201,19 +201,24 @@ def envelope(x: np.ndarray, y: np.ndarray, points: int = ENVELOPE_POINTS):
     return x[take], y[take]
 
 
+#: zlib level of the PNG files: 1 encodes a run's figure in a third of the time of the default
+#: 6, for files about 8 % larger (113.7 against 123.0 kB for a 48 h run's figure).
+PNG_COMPRESSION = 1
+
+
 def save_figure(axes, path) -> None:
     """
     Save the figure that holds ``axes`` to ``path`` (PNG, 110 dpi) and close it.
 
     The file is written beside its destination and renamed into place, so a reader never sees half
-    an image.
+    an image; zlib level :data:`PNG_COMPRESSION`.
     """
     import matplotlib.pyplot as plt
 
     fig = np.atleast_1d(axes)[0].figure
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+            fig.savefig(tmp, dpi=110, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
     finally:
         plt.close(fig)
 

@@ -51,6 +51,8 @@ def benchmark_provenance(
     ident = result.identification
     study = {"structure": f"ARX{ident.selected.label}", "signal": ident.signal,
              "designed_on": result.plant}  # fmt: skip
+    if result.identification_stored is not None:
+        study["stored"] = result.identification_stored
     return provenance(
         command_line=command_line, weather=result.weather, weather_source=weather_source,
         dt=result.plant.get("dt", float("nan")), house=scenario.house,
