@@ -17,6 +17,10 @@ import os
 # holds slowed the identifications down. Set before numpy is first imported.
 for _name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
     os.environ.setdefault(_name, "1")
+# No design store by default (hvaclab.design.store): a command run by a test designs afresh,
+# so that no test reads the designs another test (or an earlier run) kept. The store's own
+# tests give it a folder.
+os.environ["HVACLAB_DESIGN_STORE"] = "0"
 
 from pathlib import Path  # noqa: E402
 

@@ -346,3 +346,29 @@ def test_a_rerun_reads_its_designs_from_the_store_with_the_same_results(tmp_path
             if key.startswith("solve_time"):
                 continue  # wall-clock timings differ by nature
             assert b[key] == pytest.approx(a[key], rel=0, abs=0, nan_ok=True), key
+
+
+def test_the_command_says_when_its_models_come_from_the_store(tmp_path, monkeypatch, capsys):
+    """``hvaclab benchmark`` keeps its designs (hvaclab.design.store); a rerun on the same plant
+    reads them, says so on the console and in kpis.json, and writes the same KPIs."""
+    from hvaclab.design import clear_design_cache, store
+
+    monkeypatch.setenv("HVACLAB_DESIGN_STORE", "1")  # the suite turns the default store off
+    monkeypatch.setattr(store, "folder", lambda: tmp_path / "designs")
+    args = ["benchmark", "--hours", "6", "--warmup", "6", "--controllers", "on-off,mpc"]
+    records = []
+    for run in ("first", "again"):
+        clear_design_cache()
+        assert main([*args, "--out", str(tmp_path / run)]) == 0
+        records.append(json.loads((tmp_path / run / "kpis.json").read_text()))
+    printed = " ".join(capsys.readouterr().out.split())  # the console wraps its lines
+    assert printed.count("read from the design store") == 2  # the MPC's model, the study's
+    first, again = (r["provenance"]["models"] for r in records)
+    assert "stored" not in first["mpc_model"] and "stored" not in first["identification (study)"]
+    assert again["mpc_model"]["stored"].startswith(str(tmp_path / "designs"))
+    assert again["identification (study)"]["stored"].startswith(str(tmp_path / "designs"))
+    for cid in ("on-off", "mpc"):
+        a, b = (r["controllers"][cid] for r in records)
+        assert {k: v for k, v in a.items() if "solve_time" not in k} == {
+            k: v for k, v in b.items() if "solve_time" not in k
+        }

@@ -47,11 +47,18 @@ def test_without_a_store_nothing_is_written_or_read(short_plant, tmp_path, fresh
     again = cached_design("mpc_model", short_plant)  # outside using(): designed afresh
     assert again.stored is None
     assert list(tmp_path.iterdir()) == kept
-    monkeypatch.setenv("HVACLAB_DESIGN_STORE", "0")
+    monkeypatch.setenv("HVACLAB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("HVACLAB_DESIGN_STORE", "0")  # the default store off ...
     clear_design_cache()
-    with store.using(tmp_path):
+    with store.using():
         assert not store.enabled()
         assert cached_design("mpc_model", short_plant).stored is None
+    monkeypatch.setenv("HVACLAB_DESIGN_STORE", "1")  # ... and on: under the cache folder
+    clear_design_cache()
+    with store.using() as place:
+        assert place == tmp_path / "designs"
+        cached_design("mpc_model", short_plant)
+    assert len(list(place.glob("design-mpc_model-*.pkl"))) == 1
 
 
 def test_other_code_or_a_damaged_file_misses_the_store(short_plant, tmp_path, fresh, monkeypatch):

@@ -73,11 +73,16 @@ def folder() -> Path:
 @contextlib.contextmanager
 def using(path: Path | None = None) -> Iterator[Path]:
     """
-    Keep and read designs on disk while the block runs (default folder: :func:`folder`).
+    Keep and read designs on disk while the block runs.
 
-    ``HVACLAB_DESIGN_STORE=0`` in the environment turns the store off (every design made afresh).
+    Parameters
+    ----------
+    path : path-like, optional
+        The store's folder. Default: :func:`folder`, unless ``HVACLAB_DESIGN_STORE=0`` is set in
+        the environment, which turns the default store off (every design made afresh; the test
+        suite sets it, so that no test reads another's designs).
     """
-    if os.environ.get("HVACLAB_DESIGN_STORE", "1") == "0":
+    if path is None and os.environ.get("HVACLAB_DESIGN_STORE", "1") == "0":
         yield Path(os.devnull)
         return
     place = Path(path) if path is not None else folder()
