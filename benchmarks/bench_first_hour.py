@@ -9,7 +9,10 @@ worktree and runs each command alternately with that revision's sources and this
 same interpreter and installed packages; only ``PYTHONPATH`` differs), and prints the median and
 the range of each, its CPU time, and the target.
 
-- warm: the commands' caches as a second run finds them (one untimed run first fills them);
+- warm: the commands' caches as a second run finds them (one untimed run first fills them),
+  the design store included (the default plant's identified models:
+  :mod:`hvaclab.design.store`); and warm but with the designs made again
+  (``HVACLAB_DESIGN_STORE=0``), what a benchmark on a changed house or unit costs;
 - cold: an empty hvaclab cache (``HVACLAB_CACHE_DIR``: refrigerant tables and performance
   maps) and an empty numba cache (``NUMBA_CACHE_DIR``: the compiled kernels), new for every
   run, as on a fresh clone (``--no-cold`` leaves it out);
@@ -42,7 +45,12 @@ from pathlib import Path
 
 from compare_revisions import ROOT, _worktree
 
-CODE = "import sys; from hvaclab.cli import main; sys.exit(main(sys.argv[1:]))"
+#: The console script's entry (``hvaclab.cli.console``: the command, then an exit without the
+#: interpreter's teardown), or ``main`` in a revision before it.
+CODE = (
+    "import sys, hvaclab.cli as c\n"
+    "c.console() if hasattr(c, 'console') else sys.exit(c.main(sys.argv[1:]))"
+)
 
 
 def _time(src: Path, args: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
@@ -120,6 +128,7 @@ def main() -> None:
             "hvaclab --help": (["--help"], "warm", "0.5 s"),
             "hvaclab simulate --list": (["simulate", "--list"], "warm", "0.5 s"),
             "hvaclab benchmark (warm)": (bench, "warm", "4 s"),
+            "hvaclab benchmark (warm, designs made again)": (bench, "nostore", ""),
         }
         if not args.no_cold:
             cases["hvaclab benchmark (empty caches)"] = (bench, "cold", "20 s")
@@ -144,6 +153,8 @@ def main() -> None:
                             env = _fresh(tmp, f"cold-{i}")
                         elif kind == "site":
                             env = _tables_only(tmp, f"site-{i}", warm[name])
+                        elif kind == "nostore":  # what a changed house or unit costs
+                            env = {**warm[name], "HVACLAB_DESIGN_STORE": "0"}
                         wall, cpu = _time(src, [a.format(out=outs[name]) for a in command], env)
                         times[case][name].append(wall)
                         cpus[case][name].append(cpu)

@@ -248,8 +248,8 @@ def test_a_long_runs_identification_note_names_the_experiments_14_days():
     source = load_weather("tirana-year")
     scenario = Scenario(source.select("06-01", 30 * 24.0), warmup_source=source)
     ident = SimpleNamespace(signal="steps", selected=SimpleNamespace(label="(3,3,0)"))
-    result = SimpleNamespace(identification=ident, weather=scenario.weather,
-                             warmup_hours=24.0, scenario=scenario)  # fmt: skip
+    result = SimpleNamespace(identification=ident, weather=scenario.weather, warmup_hours=24.0,
+                             scenario=scenario, identification_stored=None)  # fmt: skip
     note = BenchmarkResult.identification_note(result)
     assert note == (
         "identification (steps excitation): ARX(3,3,0) on the plant's first 336 h after its "

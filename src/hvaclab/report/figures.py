@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hvaclab.io import atomic_path
@@ -112,48 +114,120 @@ def plot_plant_run(result, ax=None, band=None, title=None):
     start = getattr(result, "start", None)
     hours = clock(ts.index.to_numpy(), start)
     a0, a1, a2 = axes[:3]
-
-    def line(a, column, scale=1.0, **style):
-        a.plot(*envelope(hours, ts[column].to_numpy() * scale), **style)
-
-    line(a0, "temp_out", color="tab:orange", label="outdoor")
-    line(a0, "temp_in", color="tab:blue", label="indoor air")
-    line(a0, "temp_mass", color="tab:gray", lw=0.8, label="building mass")
+    heats = _heats(ts)
+    for k, x, y, style, step in _run_series(ts, hours, heats):
+        if step:
+            axes[k].step(x, y, where="post", **style)
+        else:
+            axes[k].plot(x, y, **style)
     if band is not None:
         a0.axhspan(band.lower, band.upper, color="tab:green", alpha=0.12, label="comfort band")
     a0.set_ylabel("temperature [°C]")
     a0.legend(loc="upper left", ncol=4, fontsize="small")
-    # The command wide and pale under the speed: the speed follows it (through the ramp), so a
-    # line of the same width drawn over it would hide it.
-    wide = {"color": "tab:purple", "lw": 3.5, "alpha": 0.55, "label": "command"}
-    if len(hours) > ENVELOPE_POINTS:
-        line(a1, "command", **wide)
-    else:
-        a1.step(hours, ts["command"], where="post", **wide)
-    line(a1, "speed", color="k", lw=0.8, label="actual speed")
     a1.set_ylabel("speed [-]")
     a1.set_ylim(-0.05, 1.05)
     a1.legend(loc="upper left", ncol=2, fontsize="small")
-    kw = 1e-3
-    heats = "mode" in ts and bool((ts["mode"] == 1).any())
-    if heats:  # heating: the heat delivered, the outdoor coil's uptake, the defrosts shaded
-        line(a2, "power_heat", kw, color="tab:red", lw=0.8, label="heating")
-        line(a2, "power_cond", -kw, color="tab:cyan", lw=0.8, label="from outdoor air")
+    if heats:  # the defrosts shaded
         _shade_defrosts(axes[:3], hours, ts["defrost"].to_numpy())
-    else:
-        line(a2, "power_cool", kw, color="tab:blue", lw=0.8, label="cooling")
-        line(a2, "power_cond", kw, color="tab:red", lw=0.8, label="condenser")
-    line(a2, "power_house", -kw if heats else kw, color="tab:green", lw=0.8,
-         label="house heat loss" if heats else "house load")  # fmt: skip
-    line(a2, "power_elec", kw, color="k", lw=0.8, label="electrical")
     a2.set_ylabel("power [kW]")
     clock_axis(a2, start)
     a2.legend(loc="upper left", ncol=4, fontsize="small")
     for a in axes[:3]:
         a.grid(alpha=0.3)
-    title = title or f"{result.weather_name}: {result.hours:g} h at dt = {result.dt:g} s"
-    a0.set_title(title, fontsize="medium")
+    a0.set_title(_run_title(result, title), fontsize="medium")
     return axes
+
+
+def _heats(ts) -> bool:
+    """Whether a run's series heat at some step."""
+    return "mode" in ts and bool((ts["mode"] == 1).any())
+
+
+def _run_title(result, title: str | None) -> str:
+    return title or f"{result.weather_name}: {result.hours:g} h at dt = {result.dt:g} s"
+
+
+def _run_series(ts, hours: np.ndarray, heats: bool) -> list[tuple[int, Any, Any, dict, bool]]:
+    """
+    :func:`plot_plant_run`'s lines in the order it draws them.
+
+    Each as (axes index, x, y, style, drawn as steps), long lines as their :func:`envelope`.
+    """
+
+    def line(k, column, scale=1.0, **style):
+        return (k, *envelope(hours, ts[column].to_numpy() * scale), style, False)
+
+    kw = 1e-3
+    # The command wide and pale under the speed: the speed follows it (through the ramp), so a
+    # line of the same width drawn over it would hide it.
+    wide = {"color": "tab:purple", "lw": 3.5, "alpha": 0.55, "label": "command"}
+    series = [
+        line(0, "temp_out", color="tab:orange", label="outdoor"),
+        line(0, "temp_in", color="tab:blue", label="indoor air"),
+        line(0, "temp_mass", color="tab:gray", lw=0.8, label="building mass"),
+        line(1, "command", **wide)
+        if len(hours) > ENVELOPE_POINTS
+        else (1, hours, ts["command"].to_numpy(), wide, True),
+        line(1, "speed", color="k", lw=0.8, label="actual speed"),
+    ]
+    if heats:  # heating: the heat delivered, the outdoor coil's uptake
+        series += [
+            line(2, "power_heat", kw, color="tab:red", lw=0.8, label="heating"),
+            line(2, "power_cond", -kw, color="tab:cyan", lw=0.8, label="from outdoor air"),
+        ]
+    else:
+        series += [
+            line(2, "power_cool", kw, color="tab:blue", lw=0.8, label="cooling"),
+            line(2, "power_cond", kw, color="tab:red", lw=0.8, label="condenser"),
+        ]
+    house = "house heat loss" if heats else "house load"
+    series += [
+        line(2, "power_house", -kw if heats else kw, color="tab:green", lw=0.8, label=house),
+        line(2, "power_elec", kw, color="k", lw=0.8, label="electrical"),
+    ]
+    return series
+
+
+#: Run figures kept open for the next run of the same layout, by layout
+#: (:func:`save_run_figure`).
+_RUN_FIGURES: dict[tuple, Any] = {}
+
+
+def save_run_figure(result, path, band=None, title=None) -> None:
+    """
+    :func:`plot_plant_run` saved to ``path`` (as :func:`save_figure`), faster for many runs.
+
+    The figure of a run whose layout (heating or not, defrosts, band, clock, length) an earlier
+    call in this process drew is that figure with the new run's lines and title: the axes,
+    legends and ticks are not built again, which halves the time of each figure after the first
+    (a benchmark's worker draws seven). The file is the one a new figure gives, byte for byte
+    (``tests/report/test_run_figure_reuse.py``).
+    """
+    ts = result.timeseries
+    start = getattr(result, "start", None)
+    heats = _heats(ts)
+    defrosts = heats and bool((ts["defrost"].to_numpy() > 0).any())
+    if defrosts:  # the shading differs from run to run: a new figure
+        save_figure(plot_plant_run(result, band=band, title=title), path)
+        return
+    bounds = None if band is None else (float(band.lower), float(band.upper))
+    key = (heats, bounds, start is None, len(ts) > ENVELOPE_POINTS)
+    axes = _RUN_FIGURES.get(key)
+    if axes is None:
+        axes = plot_plant_run(result, band=band, title=title)
+        _RUN_FIGURES[key] = axes
+    else:
+        hours = clock(ts.index.to_numpy(), start)
+        lines = [line for a in axes for line in a.get_lines()]
+        for line, (_, x, y, _, _) in zip(lines, _run_series(ts, hours, heats), strict=True):
+            line.set_data(x, y)
+        for a in axes:
+            a.relim()
+            a.autoscale_view()
+        axes[0].set_title(_run_title(result, title), fontsize="medium")
+    with atomic_path(path) as tmp:
+        axes[0].figure.savefig(tmp, dpi=110, format="png",
+                               pil_kwargs={"compress_level": PNG_COMPRESSION})  # fmt: skip
 
 
 def _shade_defrosts(axes, hours, defrost) -> None:

@@ -387,9 +387,10 @@ def run_jobs(
     From its run over the test window.
     """
     writer = io.write_frame_csv if timeseries_format == "csv" else io.write_parquet
-    plot = functools.partial(fig.plot_plant_run, test.plant, band=band, title=cid)
-    return {
-        staging / f"run-{cid}.png": functools.partial(_save_plot, plot),
+    return {  # the figure drawn on the worker's figure of the previous run (same file)
+        staging / f"run-{cid}.png": functools.partial(
+            fig.save_run_figure, test.plant, band=band, title=cid
+        ),
         # The run, not its joined frame: pickled with the figure's job (one pickle holds the
         # plant series once), the join made where the file is written.
         staging / "timeseries" / f"{cid}.{timeseries_format}": functools.partial(
