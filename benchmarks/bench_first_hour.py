@@ -22,6 +22,11 @@ the range of each, its CPU time, and the target.
   pressure, beside the same command with every cache warm: the difference is the new site's
   set-up.
 
+Both trees' sources are compiled to bytecode first (``compileall``), as ``pip install`` does
+for a user (an environment with ``PYTHONDONTWRITEBYTECODE`` set would otherwise compile them
+again in every run, about half a second), and every command runs in an empty folder of its
+own (the current folder is the first place Python looks for a module).
+
 Each tree's warm benchmark's energies are printed too (``kpis.json``): a change that should not
 move the results shows that it does not.
 
@@ -53,7 +58,9 @@ CODE = (
 )
 
 
-def _time(src: Path, args: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+def _time(
+    src: Path, args: list[str], env: dict[str, str] | None = None, cwd: Path | None = None
+) -> tuple[float, float]:
     """Wall and CPU time [s] of one ``hvaclab ARGS``, a new interpreter with ``src`` on the path.
 
     The CPU time (user and system, of the command's process and the workers it waited for)
@@ -62,7 +69,7 @@ def _time(src: Path, args: list[str], env: dict[str, str] | None = None) -> tupl
     full = {**os.environ, **(env or {}), "PYTHONPATH": str(src)}
     with tempfile.TemporaryFile() as err:  # a file: a pipe could fill while we wait
         start = time.perf_counter()
-        child = subprocess.Popen([sys.executable, "-c", CODE, *args], env=full,
+        child = subprocess.Popen([sys.executable, "-c", CODE, *args], env=full, cwd=cwd,
                                  stdout=subprocess.DEVNULL, stderr=err)  # fmt: skip
         _, status, usage = os.wait4(child.pid, 0)
         wall = time.perf_counter() - start
@@ -121,6 +128,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         tmp = Path(folder)
         trees = {args.rev: _worktree(args.rev, tmp / "old"), "this tree": ROOT / "src"}
+        for src in trees.values():  # the bytecode a user's install has
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], check=True)
+        here = tmp / "cwd"  # an empty current folder for every command
+        here.mkdir()
         warm = {name: _fresh(tmp, f"warm-{i}") for i, name in enumerate(trees)}
         outs = {name: tmp / f"out-{i}" for i, name in enumerate(trees)}
         bench = ["benchmark", "--out", "{out}/benchmark"]
@@ -141,10 +152,10 @@ def main() -> None:
         cpus: dict[str, dict[str, list[float]]] = {c: {n: [] for n in trees} for c in cases}
         try:
             for name, src in trees.items():  # fill each tree's warm caches (and bytecode)
-                _time(src, [a.format(out=outs[name]) for a in bench], warm[name])
+                _time(src, [a.format(out=outs[name]) for a in bench], warm[name], here)
                 if args.new_site is not None:  # and the warm site's map
                     site_warm = cases[f"simulate on {args.new_site.name} (warm)"][0]
-                    _time(src, [a.format(out=outs[name]) for a in site_warm], warm[name])
+                    _time(src, [a.format(out=outs[name]) for a in site_warm], warm[name], here)
             for _ in range(args.repeats):
                 for case, (command, kind, _target) in cases.items():
                     for i, (name, src) in enumerate(trees.items()):
@@ -155,7 +166,8 @@ def main() -> None:
                             env = _tables_only(tmp, f"site-{i}", warm[name])
                         elif kind == "nostore":  # what a changed house or unit costs
                             env = {**warm[name], "HVACLAB_DESIGN_STORE": "0"}
-                        wall, cpu = _time(src, [a.format(out=outs[name]) for a in command], env)
+                        command_args = [a.format(out=outs[name]) for a in command]
+                        wall, cpu = _time(src, command_args, env, here)
                         times[case][name].append(wall)
                         cpus[case][name].append(cpu)
             energies = {name: _energies(outs[name] / "benchmark") for name in trees}
