@@ -1,7 +1,9 @@
 """A benchmark over a season: monthly KPIs that add up, resampling that keeps energies, the
 long-run outputs, and the options' bad values."""
 
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -103,6 +105,24 @@ def test_a_long_benchmark_writes_its_months_and_parquet(tmp_path):
     for name in ("monthly.csv", "weekly.csv", "monthly.png", "carpet.png", "weekly-savings.png"):
         assert (out / name).is_file(), name
     assert "The season, month by month" in (out / "report.html").read_text()
+    # The user guide's season table is made from such a folder (benchmarks/season_table.py).
+    table = _season_table_script().season_table(out).splitlines()
+    rows = {line.split(" | ")[0].lstrip("| ").rstrip(" *"): line for line in table[2:4]}
+    assert set(rows) == {"on-off", "pi-hysteresis"}
+    june = months["on-off"][0]["energy_elec"]
+    assert rows["on-off"].split(" | ")[1].startswith(f"{june:.1f} / ")
+    saving = 1 - (data["controllers"]["on-off"]["energy_elec_corrected"]
+                  / data["controllers"]["pi-hysteresis"]["energy_elec_corrected"])  # fmt: skip
+    assert f"on-off {100 * saving:+.1f} %" in table[-2]
+
+
+def _season_table_script():
+    """benchmarks/season_table.py, loaded from its file (benchmarks/ is not a package)."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "season_table.py"
+    spec = importlib.util.spec_from_file_location("season_table", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.parametrize(
