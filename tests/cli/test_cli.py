@@ -243,3 +243,30 @@ def test_a_winter_run_heats_with_defrosts_and_its_balances_close(tmp_path, capsy
     # Tirana's January nights: air near 0 °C and humid, so the outdoor coil frosts.
     assert summary["defrosts"] > 0 and frame["defrost"].sum() > 0
     assert "heating energy" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "before",
+    [
+        "sys.setprofile(lambda *args: None)",  # a profiler writes its report at exit
+        "threading.Thread(target=time.sleep, args=(0.3,)).start()",  # the interpreter waits
+    ],
+)
+def test_the_console_exits_normally_where_the_interpreter_is_still_needed(before):
+    # Under a profiler or tracer, or with a thread that is not a daemon, the console script
+    # exits as Python does (SystemExit), so what runs after it (a profiler's report, the
+    # caller's finally, the thread) still runs.
+    code = (
+        "import sys, threading, time\n"
+        f"{before}\n"
+        "from hvaclab.cli import console\n"
+        "try:\n"
+        "    console()\n"
+        "finally:\n"
+        "    sys.setprofile(None)\n"
+        "    print('the caller went on', flush=True)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code, "simulate", "--list"],
+                          capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.rstrip().endswith("the caller went on")

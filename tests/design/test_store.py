@@ -98,3 +98,72 @@ def test_a_read_only_store_costs_the_time_not_the_design(short_plant, tmp_path, 
     with store.using(target):
         made = cached_design("mpc_model", short_plant)
     assert made.stored is None and made.result is not None
+
+
+def test_a_plant_on_another_site_is_another_plant(short_plant):
+    # The sun's position, and so the solar gains, follow the site: its designs are not these.
+    import dataclasses
+
+    from hvaclab.plant.fingerprint import fingerprint
+
+    here = plant_fingerprint(short_plant)
+    for change in ({"latitude": -30.0}, {"longitude": 40.0}, {"altitude": 900.0}):
+        there = dataclasses.replace(short_plant.weather, **change)
+        moved = fingerprint(short_plant.house, short_plant.heat_pump, there, short_plant.dt)
+        assert moved["hash"] != here["hash"], change
+    same = dataclasses.replace(short_plant.weather)
+    again = fingerprint(short_plant.house, short_plant.heat_pump, same, short_plant.dt)
+    assert again["hash"] == here["hash"]
+
+
+def test_a_file_others_may_write_is_not_read(short_plant, tmp_path, fresh):
+    # A pickle runs code as it loads: a design file or folder another user may write is ignored.
+    with store.using(tmp_path):
+        cached_design("mpc_model", short_plant)
+        (path,) = tmp_path.glob("design-*.pkl")
+        assert not path.stat().st_mode & 0o022  # kept writable by its owner only
+        for target in (path, tmp_path):
+            mode = target.stat().st_mode
+            target.chmod(mode | 0o002)
+            clear_design_cache()
+            assert cached_design("mpc_model", short_plant).stored is None, target
+            target.chmod(mode & ~0o022)
+        clear_design_cache()
+        assert cached_design("mpc_model", short_plant).stored == str(path)
+
+
+def test_a_plugin_s_design_is_not_kept(short_plant, tmp_path, fresh, monkeypatch):
+    # The code digest covers hvaclab's sources only: a plugin's design is made in each command.
+    from hvaclab.design import records
+
+    def plugin_design(plant):
+        return {"gain": 1.0}
+
+    plugin_design.__module__ = "my_plugin.designs"
+    monkeypatch.setitem(records.DESIGNS, "plugin_model", plugin_design)
+    with store.using(tmp_path):
+        made = cached_design("plugin_model", short_plant)
+        clear_design_cache()
+        again = cached_design("plugin_model", short_plant)
+    assert made.result == again.result == {"gain": 1.0}
+    assert again.stored is None
+    assert not list(tmp_path.glob("design-plugin_model-*"))
+
+
+@pytest.mark.parametrize("value", ["0", "false", "No", " off "])
+def test_the_default_store_is_turned_off_by_any_usual_no(value, tmp_path, monkeypatch):
+    monkeypatch.setenv("HVACLAB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("HVACLAB_DESIGN_STORE", value)
+    with store.using():
+        assert not store.enabled()
+
+
+def test_the_code_digest_follows_what_changes_the_numbers(tmp_path, monkeypatch):
+    # numba's pure-Python fallback differs from the kernels in the last digits; pvlib computes
+    # the solar gains.
+    assert {"numpy", "scipy", "CoolProp", "numba", "pvlib"} <= set(store.LIBRARIES)
+    (tmp_path / "a.py").write_text("x = 1\n")
+    monkeypatch.delenv("NUMBA_DISABLE_JIT", raising=False)
+    compiled = store.source_tree_digest(tmp_path)
+    monkeypatch.setenv("NUMBA_DISABLE_JIT", "1")
+    assert store.source_tree_digest(tmp_path) != compiled

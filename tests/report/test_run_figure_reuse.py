@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from hvaclab.comfort import ComfortBand
@@ -32,4 +34,16 @@ def test_the_figures_differ_where_the_runs_do(runs, tmp_path):
     fig.save_run_figure(runs[0], tmp_path / "a.png", title="x")
     fig.save_run_figure(runs[1], tmp_path / "b.png", title="x")
     assert (tmp_path / "a.png").read_bytes() != (tmp_path / "b.png").read_bytes()
+    fig._RUN_FIGURES.clear()
+
+
+def test_a_run_in_another_time_zone_gets_its_own_clock_label(runs, tmp_path):
+    fig._RUN_FIGURES.clear()
+    here = runs[0]
+    there = dataclasses.replace(here, start=here.start.tz_convert("America/Chicago"))
+    fig.save_run_figure(here, tmp_path / "here.png", title="x")
+    fig.save_run_figure(there, tmp_path / "reused.png", title="x")
+    fig.save_figure(fig.plot_plant_run(there, title="x"), tmp_path / "fresh.png")
+    assert (tmp_path / "reused.png").read_bytes() == (tmp_path / "fresh.png").read_bytes()
+    assert len(fig._RUN_FIGURES) == 2
     fig._RUN_FIGURES.clear()

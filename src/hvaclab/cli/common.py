@@ -375,15 +375,24 @@ def console() -> None:
     The process ends as soon as the command has: the exit handlers run (logging flushed, worker
     processes joined, temporary folders removed) and the output streams are flushed, but the
     interpreter is not torn down module by module, which took 0.4-0.6 s after a benchmark (the
-    C libraries' and the modules' finalisation; nothing of it is the command's work). Where
-    the exit handlers cannot be run this way, a normal exit.
+    C libraries' and the modules' finalisation; nothing of it is the command's work). A normal
+    exit instead where something may still need the interpreter: a profiler or tracer (its
+    report is written at exit), a thread that is not a daemon (the interpreter would wait for
+    it), or exit handlers that cannot be run this way.
     """
     import atexit
     import os
+    import threading
 
     status = main()
     run_handlers = getattr(atexit, "_run_exitfuncs", None)
-    if run_handlers is None:  # pragma: no cover - every CPython since 2.x has it
+    others = [t for t in threading.enumerate() if t is not threading.main_thread()]
+    if (
+        run_handlers is None  # pragma: no cover - every CPython since 2.x has it
+        or sys.getprofile() is not None
+        or sys.gettrace() is not None
+        or any(not t.daemon for t in others)
+    ):
         sys.exit(status)
     run_handlers()
     for stream in (sys.stdout, sys.stderr):

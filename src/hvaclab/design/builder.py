@@ -28,7 +28,7 @@ from hvaclab.control.changeover import (
 from hvaclab.control.registry import check_settings, make, spec
 from hvaclab.control.yearround import YearRound
 from hvaclab.design import store
-from hvaclab.design.records import JOINT_DESIGNS, Design, design, design_key
+from hvaclab.design.records import DESIGNS, JOINT_DESIGNS, Design, design, design_key
 from hvaclab.errors import ConfigError
 from hvaclab.home.objective import Objective
 from hvaclab.plant.fingerprint import plant_fingerprint
@@ -60,10 +60,10 @@ def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = No
     """
     The design ``name`` on ``plant``, from this process's cache or run now and kept.
 
-    It comes from the cache when a plant with the same fingerprint (house, unit, weather data and
-    period, step) was designed on before, for the same modes: in this process, or by an earlier
-    command while a design store is in use (:func:`hvaclab.design.store.using`; the design's
-    :attr:`~hvaclab.design.records.Design.stored` then names its file).
+    It comes from the cache when a plant with the same fingerprint (house, unit, weather data,
+    site and period, step) was designed on before, for the same modes: in this process, or by an
+    earlier command while a design store is in use (:func:`hvaclab.design.store.using`; the
+    design's :attr:`~hvaclab.design.records.Design.stored` then names its file).
 
     Parameters
     ----------
@@ -85,7 +85,10 @@ def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = No
         if found is not None:
             _CACHE.move_to_end(key)
             return found
-    kept = store.fetch("design", key[0], key[1])  # an earlier command's (design.store)
+    # An earlier command's (design.store), for hvaclab's own designs only: the store's code
+    # digest covers hvaclab's sources, not a plugin's.
+    own = _own_design(name, modes)
+    kept = store.fetch("design", key[0], key[1]) if own else None
     if kept is not None:
         made = dataclasses.replace(kept[0], stored=str(kept[1]))
         remember(made)
@@ -93,9 +96,20 @@ def cached_design(name: str, plant: Plant, *, modes: tuple[str, ...] | None = No
     hours = plant.weather.duration / SECONDS_PER_HOUR
     with progress.task(f"designing {name} on the plant ({hours:g} h of weather)"):
         made = design(name, plant, modes=modes)  # outside the lock: a design takes seconds
-    store.keep("design", key[0], key[1], made)
+    if own:
+        store.keep("design", key[0], key[1], made)
     remember(made)
     return made
+
+
+def _own_design(name: str, modes: tuple[str, ...] | None) -> bool:
+    """Whether the design ``name`` (for ``modes``) runs hvaclab's code alone, not a plugin's."""
+    functions = [DESIGNS.get(name)]
+    if modes is not None and len(modes) > 1:
+        functions.append(JOINT_DESIGNS.get(name))
+    return all(
+        f is not None and getattr(f, "__module__", "").startswith("hvaclab.") for f in functions
+    )
 
 
 def remember(made: Design) -> None:

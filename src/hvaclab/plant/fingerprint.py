@@ -1,5 +1,5 @@
 """
-What identifies a plant: its house and unit parameters, its weather period and its step.
+What identifies a plant: its house and unit parameters, its weather period and site, its step.
 
 Two plants with the same fingerprint give the same run for the same commands, so a design made
 on one serves the other (:func:`hvaclab.design.build` caches designs by it).
@@ -36,7 +36,9 @@ def fingerprint(house, heat_pump, weather, dt: float) -> dict[str, Any]:
     dict
         ``hash`` (of everything below), ``house`` and ``heat_pump`` (hashes of their
         parameters), ``weather`` (name), ``weather_data`` (hash of its values: two files of
-        one station and period differ here), ``start`` (ISO time), ``hours`` [h], ``dt`` [s].
+        one station and period differ here), ``site`` (latitude and longitude [deg] and
+        altitude [m]: the sun's position, and so the solar gains, follow them), ``start`` (ISO
+        time), ``hours`` [h], ``dt`` [s].
     """
     n_steps = math.floor(weather.duration / dt + 1e-9)
     out: dict[str, Any] = {
@@ -44,6 +46,7 @@ def fingerprint(house, heat_pump, weather, dt: float) -> dict[str, Any]:
         "heat_pump": settings_hash(dataclasses.asdict(heat_pump)),
         "weather": weather.name,
         "weather_data": hashlib.sha256(weather.data.to_numpy().tobytes()).hexdigest()[:16],
+        "site": [float(weather.latitude), float(weather.longitude), float(weather.altitude)],
         "start": weather.start.isoformat(),
         "hours": n_steps * dt / SECONDS_PER_HOUR,
         "dt": dt,

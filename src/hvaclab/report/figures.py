@@ -80,8 +80,12 @@ def clock_axis(ax, start) -> None:
     locator = mdates.AutoDateLocator(minticks=4, maxticks=10)
     ax.xaxis.set_major_locator(locator)
     ax.xaxis.set_major_formatter(mdates.ConciseDateFormatter(locator))
-    zone = getattr(start, "tzname", lambda: None)() or "local"
-    ax.set_xlabel(f"local time ({zone})")
+    ax.set_xlabel(f"local time ({_zone_name(start)})")
+
+
+def _zone_name(start) -> str:
+    """The time zone's name at ``start`` (CEST, UTC-06:00), or "local" without one."""
+    return getattr(start, "tzname", lambda: None)() or "local"
 
 
 def _axes(ax, n: int, height: float = 2.4, margins=None):
@@ -197,11 +201,11 @@ def save_run_figure(result, path, band=None, title=None) -> None:
     """
     :func:`plot_plant_run` saved to ``path`` (as :func:`save_figure`), faster for many runs.
 
-    The figure of a run whose layout (heating or not, defrosts, band, clock, length) an earlier
-    call in this process drew is that figure with the new run's lines and title: the axes,
-    legends and ticks are not built again, which halves the time of each figure after the first
-    (a benchmark's worker draws seven). The file is the one a new figure gives, byte for byte
-    (``tests/report/test_run_figure_reuse.py``).
+    The figure of a run whose layout (heating or not, defrosts, band, clock and its time zone,
+    length) an earlier call in this process drew is that figure with the new run's lines and
+    title: the axes, legends and ticks are not built again, which halves the time of each figure
+    after the first (a benchmark's worker draws seven). The file is the one a new figure gives,
+    byte for byte (``tests/report/test_run_figure_reuse.py``).
     """
     ts = result.timeseries
     start = getattr(result, "start", None)
@@ -211,7 +215,8 @@ def save_run_figure(result, path, band=None, title=None) -> None:
         save_figure(plot_plant_run(result, band=band, title=title), path)
         return
     bounds = None if band is None else (float(band.lower), float(band.upper))
-    key = (heats, bounds, start is None, len(ts) > ENVELOPE_POINTS)
+    zone = None if start is None else _zone_name(start)  # the clock axis's label
+    key = (heats, bounds, zone, len(ts) > ENVELOPE_POINTS)
     axes = _RUN_FIGURES.get(key)
     if axes is None:
         axes = plot_plant_run(result, band=band, title=title)
