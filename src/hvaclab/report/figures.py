@@ -230,9 +230,7 @@ def save_run_figure(result, path, band=None, title=None) -> None:
             a.relim()
             a.autoscale_view()
         axes[0].set_title(_run_title(result, title), fontsize="medium")
-    with atomic_path(path) as tmp:
-        axes[0].figure.savefig(tmp, dpi=110, format="png",
-                               pil_kwargs={"compress_level": PNG_COMPRESSION})  # fmt: skip
+    _write_png(axes[0].figure, path)
 
 
 def _shade_defrosts(axes, hours, defrost) -> None:
@@ -296,10 +294,15 @@ def save_figure(axes, path) -> None:
 
     fig = np.atleast_1d(axes)[0].figure
     try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
+        _write_png(fig, path)
     finally:
         plt.close(fig)
+
+
+def _write_png(fig, path) -> None:
+    """A figure as PNG (110 dpi, zlib level :data:`PNG_COMPRESSION`), renamed into place."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
 
 
 def plot_validation(sweep: dict, ax=None):
